@@ -1,0 +1,111 @@
+// Fixed-point primitives shared by every bit-exact block (host and AVR).
+//
+// Arithmetic contract
+// -------------------
+// * Qm.n names a two's-complement integer with n fractional bits: value = raw / 2^n.
+//   q15_t = Q0.15 in int16_t, q31_t = Q0.31 in int32_t; other formats say their n explicitly.
+// * Products are always formed in the next wider type (int32 -> int64) before any shift, so no
+//   expression relies on the width of `int` (16 bits on AVR) and no signed overflow can occur.
+// * Right shifts are written out: `shr_floor` rounds toward minus infinity, `shr_round` rounds half
+//   up (toward +inf), both defined for negative operands without relying on the compiler's
+//   arithmetic shift of negative values (implementation-defined before C++20).
+// * Saturation is explicit: `sat32`/`sat16` clamp a wide value into range, never wrap.
+// * No floating point, no libm: everything here is bit-exact on g++, clang++ and avr-g++ 5.4
+//   (gnu++11, no C++ standard library), at any optimisation level.
+#ifndef HC_DSP_FIXED_HPP
+#define HC_DSP_FIXED_HPP
+
+#include <stdint.h>
+
+namespace hc {
+namespace fx {
+
+typedef int16_t q15_t;
+typedef int32_t q31_t;
+
+static const int32_t kInt32Max = 2147483647;
+static const int32_t kInt32Min = -2147483647 - 1;
+static const int16_t kInt16Max = 32767;
+static const int16_t kInt16Min = -32768;
+
+// Clamp a 64-bit value to int32 range.
+inline int32_t sat32(int64_t x) {
+  return x > kInt32Max ? kInt32Max : (x < kInt32Min ? kInt32Min : static_cast<int32_t>(x));
+}
+
+// Clamp a 32-bit value to int16 range.
+inline int16_t sat16(int32_t x) {
+  return x > kInt16Max ? kInt16Max : (x < kInt16Min ? kInt16Min : static_cast<int16_t>(x));
+}
+
+// Clamp x into [lo, hi].
+inline int64_t clamp64(int64_t x, int64_t lo, int64_t hi) { return x < lo ? lo : (x > hi ? hi : x); }
+inline int32_t clamp32(int32_t x, int32_t lo, int32_t hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+// floor(x / 2^n) for 0 <= n <= 62, exact for every int64 x.
+inline int64_t shr_floor(int64_t x, unsigned n) {
+  if (n == 0) return x;
+  if (x >= 0) return static_cast<int64_t>(static_cast<uint64_t>(x) >> n);
+  // For x < 0: floor(x / 2^n) = -ceil(-x / 2^n) = -((-x - 1) / 2^n) - 1, computed in unsigned.
+  uint64_t m = static_cast<uint64_t>(-(x + 1));  // = -x - 1 >= 0, no overflow at INT64_MIN
+  return -static_cast<int64_t>(m >> n) - 1;
+}
+
+// floor(x / 2^n + 1/2): round half up, 1 <= n <= 62. Saturation is the caller's concern.
+inline int64_t shr_round(int64_t x, unsigned n) {
+  if (n == 0) return x;
+  // x + 2^(n-1) cannot overflow for the ranges used in this project (|x| < 2^62).
+  return shr_floor(x + (static_cast<int64_t>(1) << (n - 1)), n);
+}
+
+// Widening multiplies.
+inline int64_t mul32x32(int32_t a, int32_t b) {
+  return static_cast<int64_t>(a) * static_cast<int64_t>(b);
+}
+inline int32_t mul16x16(int16_t a, int16_t b) {
+  return static_cast<int32_t>(a) * static_cast<int32_t>(b);
+}
+
+// a * b / 2^n with round-half-up and saturation to int32 (the general Qa x Qb -> Qc multiply).
+inline int32_t mul_shr_round_sat(int32_t a, int32_t b, unsigned n) {
+  return sat32(shr_round(mul32x32(a, b), n));
+}
+
+// Q31 x Q31 -> Q31, rounded, saturated (only -1 x -1 saturates).
+inline q31_t mul_q31(q31_t a, q31_t b) { return mul_shr_round_sat(a, b, 31); }
+
+// Q15 x Q15 -> Q15, rounded, saturated.
+inline q15_t mul_q15(q15_t a, q15_t b) {
+  int32_t p = mul16x16(a, b);
+  return sat16(static_cast<int32_t>(shr_round(p, 15)));
+}
+
+// Saturating add/sub in int32.
+inline int32_t add_sat32(int32_t a, int32_t b) {
+  return sat32(static_cast<int64_t>(a) + static_cast<int64_t>(b));
+}
+inline int32_t sub_sat32(int32_t a, int32_t b) {
+  return sat32(static_cast<int64_t>(a) - static_cast<int64_t>(b));
+}
+
+// Integer square root: floor(sqrt(x)) for every uint64 x (bit-by-bit, no floating point).
+inline uint32_t isqrt64(uint64_t x) {
+  uint64_t res = 0;
+  uint64_t bit = static_cast<uint64_t>(1) << 62;
+  while (bit > x) bit >>= 2;
+  while (bit != 0) {
+    if (x >= res + bit) {
+      x -= res + bit;
+      res = (res >> 1) + bit;
+    } else {
+      res >>= 1;
+    }
+    bit >>= 2;
+  }
+  return static_cast<uint32_t>(res);
+}
+
+}  // namespace fx
+}  // namespace hc
+
+#endif  // HC_DSP_FIXED_HPP

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Sets up a fresh Debian 12 machine (as root), builds and runs every test that CI runs:
+#   the g++ build's full CTest suite, the clang++ build's full CTest suite, and the determinism
+#   check (the chain's output digests from g++ -O3, g++ -O0, clang++ -O3 and clang++ -O0 agree).
+# Long soak and benchmark runs are not part of it (see README, "Benchmarks").
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if [ "$(id -u)" -eq 0 ]; then
+  tools/setup.sh
+else
+  echo "test.sh: not root, skipping package installation (run tools/setup.sh as root once)" >&2
+fi
+
+jobs=$(nproc)
+for preset in default clang; do
+  echo "== configure + build: $preset"
+  cmake --preset "$preset" >/dev/null
+  cmake --build --preset "$preset" -j "$jobs"
+done
+for preset in debug clang-debug; do
+  echo "== configure + build (hypercube only): $preset"
+  cmake --preset "$preset" -DBUILD_TESTING=OFF >/dev/null
+  cmake --build --preset "$preset" -j "$jobs" --target hypercube
+done
+
+status=0
+for preset in default clang; do
+  echo "== ctest: $preset"
+  ctest --preset "$preset" --output-junit "junit-$preset.xml" || status=1
+done
+
+echo "== determinism: chain digests across compilers and optimisation levels"
+ref=""
+for preset in default debug clang clang-debug; do
+  d=$("build/$preset/tools/hypercube" digest)
+  echo "  $preset: $d"
+  if [ -z "$ref" ]; then ref="$d"; elif [ "$d" != "$ref" ]; then
+    echo "determinism: build/$preset differs from build/default" >&2
+    status=1
+  fi
+done
+if [ $status -eq 0 ]; then echo "determinism: 4 builds agree"; fi
+exit $status
