@@ -9,3 +9,16 @@ foreach(src IN LISTS HC_DSP_TESTS)
   target_link_libraries(${name} PRIVATE hc_dsp GTest::gtest GTest::gtest_main hc_warnings)
   gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# The primitives shared with the firmware must build with avr-g++ 5.4 (gnu++11, no C++ library).
+find_program(HC_AVR_GXX avr-g++)
+if(HC_AVR_GXX)
+  add_test(NAME AvrBuild.SharedPrimitivesCompileForAtmega2560
+           COMMAND ${HC_AVR_GXX} -mmcu=atmega2560 -std=gnu++11 -Os -Wall -Wextra -Wconversion -Werror
+                   -fno-exceptions -I${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/avr/shared_core_check.cpp
+                   ${PROJECT_SOURCE_DIR}/dsp/sine_table.cpp -o ${CMAKE_CURRENT_BINARY_DIR}/shared_core_check.elf)
+  set_tests_properties(AvrBuild.SharedPrimitivesCompileForAtmega2560 PROPERTIES LABELS unit)
+else()
+  message(WARNING "avr-g++ not found: the AVR build check of the shared primitives is skipped (run tools/setup.sh)")
+endif()
