@@ -16,12 +16,17 @@
 //   every term and the sum fit: |acc| <= 2^31 * 2^31 = 2^62 for any int32 x and y.
 // * Accumulator: int64_t, exact (no intermediate rounding). Direct Form I, so the state is the
 //   last three inputs and the last two outputs, all int32_t: no internal node can overflow.
-// * Rounding: once, at the output, half up (fx::shr_round). Saturation: the output is clamped to
-//   [lo, hi] (the stage's rails in Q27) before it is stored as state, as a real op-amp's would be.
-// * Why DF-I and no error feedback: coefficient quantisation at S = 29 moves the 5 kHz pole pair
-//   by < 1 mHz, and the output rounding noise (0.29 LSB rms through 1/A(z), noise gain 72 at
-//   f0 = 5 kHz, Q = 5) is ~21 LSB = 0.16 uV rms, 37 dB below the TIA's shot noise after the
-//   band-pass gain. Measured against the double twin: see tests/dsp/bandpass_test.cpp.
+// * Rounding: once, at the output, half up (fx::shr_round), with first-order error feedback: the
+//   fraction dropped at sample n-1 (e, int64_t, in [-2^(S-1), 2^(S-1))) is added to the
+//   accumulator at sample n, so the rounding error is shaped by (1 - z^-1): zero at DC, -22 dB at
+//   5 kHz. Without it a 1 V DC step left an 81 LSB zero-input limit cycle in the 5 kHz band-pass;
+//   with it the output settles to exactly 0 (tests/dsp/bandpass_test.cpp).
+// * Saturation: the output is clamped to [lo, hi] (the stage's rails in Q27) before it is stored
+//   as state, as a real op-amp's would be. |acc| <= 2^62 + 2^28, so shr_round cannot overflow.
+// * Why DF-I (not state-space): coefficient quantisation at S = 29 moves the 5 kHz pole pair by
+//   < 1 mHz; the integer section agrees with its double twin to 127 dB SNR at f0 = 5 kHz (the
+//   residue is coefficient quantisation, 0.16 uV rms), 37 dB below the TIA's shot noise after the
+//   band-pass gain. Nothing is gained from a less sensitive structure.
 #ifndef HC_DSP_BIQUAD_HPP
 #define HC_DSP_BIQUAD_HPP
 
@@ -51,7 +56,10 @@ class Biquad {
   // `what`, the block that designed them).
   explicit Biquad(const BiquadCoeffs& c, const char* what = "biquad");
 
-  void reset() { x1_ = x2_ = x3_ = y1_ = y2_ = 0; }
+  void reset() {
+    x1_ = x2_ = x3_ = y1_ = y2_ = 0;
+    e_ = 0;
+  }
 
   int32_t process(int32_t x) {
     int64_t acc = fx::mul32x32(c_.b0, x);
@@ -60,7 +68,9 @@ class Biquad {
     acc += fx::mul32x32(c_.b3, x3_);
     acc -= fx::mul32x32(c_.a1, y1_);
     acc -= fx::mul32x32(c_.a2, y2_);
+    acc += e_;  // first-order error feedback: the fraction dropped last time
     const int64_t r = fx::shr_round(acc, c_.shift);
+    e_ = acc - r * (int64_t{1} << c_.shift);
     const int32_t y = static_cast<int32_t>(fx::clamp64(r, c_.lo, c_.hi));
     x3_ = x2_;
     x2_ = x1_;
@@ -76,6 +86,7 @@ class Biquad {
     d.i32(x3_);
     d.i32(y1_);
     d.i32(y2_);
+    d.i64(e_);
   }
 
   const BiquadCoeffs& coeffs() const { return c_; }
@@ -83,6 +94,7 @@ class Biquad {
  private:
   BiquadCoeffs c_;
   int32_t x1_ = 0, x2_ = 0, x3_ = 0, y1_ = 0, y2_ = 0;
+  int64_t e_ = 0;  // rounding residual, in [-2^(S-1), 2^(S-1))
 };
 
 // Construction-time design helpers (double precision; never used in a process path).

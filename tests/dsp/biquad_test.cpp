@@ -40,19 +40,22 @@ BiquadCoeffs make(int32_t b0, int32_t b1, int32_t b2, int32_t b3, int32_t a1, in
 
 }  // namespace
 
-// y = round((4x + 2x[n-1] + 2y[n-1]) / 4): zero at -0.5, pole at 0.5, worked by hand.
-// The tail shows rounding half up: 12.5 -> 13, 6.5 -> 7, 0.5 -> 1, and the 1-LSB zero-input limit
-// cycle that half-up rounding of a positive pole leaves (2 * 1 / 4 = 0.5 -> 1).
+// y = round((4x + 2x[n-1] + 2y[n-1] + e) / 4): zero at -0.5, pole at 0.5, worked by hand, e the
+// fraction dropped at the previous sample (error feedback). n=4: 50/4 = 12.5 -> 13, e = -2;
+// n=5: (26 - 2)/4 = 6; n=7: 6/4 = 1.5 -> 2, e = -2; n=8: (4 - 2)/4 = 0.5 -> 1, e = -2;
+// n=9: (2 - 2)/4 = 0. Without the feedback, 0.5 -> 1 would repeat forever (a limit cycle).
 TEST(BiquadTest, ImpulseResponseOfOnePoleOneZeroIsExact) {
   Biquad f(make(4, 2, 0, 0, -2, 0, 2));
-  const std::vector<int32_t> want = {100, 100, 50, 25, 13, 7, 4, 2, 1, 1, 1, 1};
+  const std::vector<int32_t> want = {100, 100, 50, 25, 13, 6, 3, 2, 1, 0, 0, 0};
   EXPECT_EQ(run(f, impulse(100, want.size())), want);
 }
 
-// The same filter, negative impulse: half up means -12.5 -> -12, -1.5 -> -1, -0.5 -> 0.
+// The same filter, negative impulse: -12.5 -> -12 (e = -2), (-24 - 2)/4 = -6.5 -> -6 (e = -2),
+// (-12 - 2)/4 = -3.5 -> -3 (e = -2), (-6 - 2)/4 = -2, -4/4 = -1, -2/4 = -0.5 -> 0 (e = -2), then
+// (0 - 2)/4 = -0.5 -> 0 with e = -2 for ever.
 TEST(BiquadTest, NegativeImpulseRoundsHalfUpTowardPlusInfinity) {
   Biquad f(make(4, 2, 0, 0, -2, 0, 2));
-  const std::vector<int32_t> want = {-100, -100, -50, -25, -12, -6, -3, -1, 0, 0, 0};
+  const std::vector<int32_t> want = {-100, -100, -50, -25, -12, -6, -3, -2, -1, 0, 0, 0};
   EXPECT_EQ(run(f, impulse(-100, want.size())), want);
 }
 
@@ -63,21 +66,23 @@ TEST(BiquadTest, FourNumeratorTapsAreAllUsed) {
   EXPECT_EQ(run(f, impulse(5, want.size())), want);
 }
 
-// y = round((2x - y[n-2]) / 2): poles at +-j/sqrt(2); exercises a2 with its sign convention.
+// y = round((2x - y[n-2] + e) / 2): poles at +-j/sqrt(2); exercises a2 and its sign. n=8:
+// 1/2 -> 1, e = -1; n=9: (0 - 1)/2 -> 0, e = -1; n=10: (-1 - 1)/2 = -1; n=11: 0.
 TEST(BiquadTest, SecondPoleCoefficientFeedsBackTwoSamplesLate) {
   Biquad f(make(2, 0, 0, 0, 0, 1, 1));
-  const std::vector<int32_t> want = {8, 0, -4, 0, 2, 0, -1, 0, 1, 0, 0, 0};
+  const std::vector<int32_t> want = {8, 0, -4, 0, 2, 0, -1, 0, 1, 0, -1, 0};
   EXPECT_EQ(run(f, impulse(8, want.size())), want);
 }
 
 // Output clamps at the rails and the clamped value is what feeds back (an op-amp at its rail).
 TEST(BiquadTest, OutputSaturatesAndStoresTheClampedValue) {
-  BiquadCoeffs c = make(2, 0, 0, 0, -1, 0, 1);  // y = round((2x + y[n-1]) / 2)
+  BiquadCoeffs c = make(2, 0, 0, 0, -1, 0, 1);
   c.lo = -10;
   c.hi = 10;
-  Biquad f(c);
+  Biquad f(c);  // y = round((2x + y[n-1] + e) / 2)
   const std::vector<int32_t> x = {100, 100, 0, 0, 0, 0, 0, -100, 0};
-  const std::vector<int32_t> want = {10, 10, 5, 3, 2, 1, 1, -10, -5};
+  // n=3: 5/2 -> 3, e = -1; n=4: (3 - 1)/2 = 1; n=5: 1/2 -> 1, e = -1; n=6: (1 - 1)/2 = 0.
+  const std::vector<int32_t> want = {10, 10, 5, 3, 1, 1, 0, -10, -5};
   EXPECT_EQ(run(f, x), want);
 }
 
