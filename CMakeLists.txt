@@ -34,6 +34,7 @@ if(HC_BUILD_BENCH)
 endif()
 
 add_subdirectory(dsp)
+add_subdirectory(sim)
 add_subdirectory(tools)
 
 include(CTest)

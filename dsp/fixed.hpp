@@ -39,8 +39,12 @@ inline int16_t sat16(int32_t x) {
 }
 
 // Clamp x into [lo, hi].
-inline int64_t clamp64(int64_t x, int64_t lo, int64_t hi) { return x < lo ? lo : (x > hi ? hi : x); }
-inline int32_t clamp32(int32_t x, int32_t lo, int32_t hi) { return x < lo ? lo : (x > hi ? hi : x); }
+inline int64_t clamp64(int64_t x, int64_t lo, int64_t hi) {
+  return x < lo ? lo : (x > hi ? hi : x);
+}
+inline int32_t clamp32(int32_t x, int32_t lo, int32_t hi) {
+  return x < lo ? lo : (x > hi ? hi : x);
+}
 
 // floor(x / 2^n) for 0 <= n <= 62, exact for every int64 x.
 inline int64_t shr_floor(int64_t x, unsigned n) {
@@ -72,7 +76,9 @@ inline int32_t mul_shr_round_sat(int32_t a, int32_t b, unsigned n) {
 }
 
 // Q31 x Q31 -> Q31, rounded, saturated (only -1 x -1 saturates).
-inline q31_t mul_q31(q31_t a, q31_t b) { return mul_shr_round_sat(a, b, 31); }
+inline q31_t mul_q31(q31_t a, q31_t b) {
+  return mul_shr_round_sat(a, b, 31);
+}
 
 // Q15 x Q15 -> Q15, rounded, saturated.
 inline q15_t mul_q15(q15_t a, q15_t b) {

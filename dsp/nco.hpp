@@ -44,11 +44,17 @@ inline int16_t sin_q15(uint32_t phase) {
 }
 
 // Q15 cosine of a 32-bit phase.
-inline int16_t cos_q15(uint32_t phase) { return sin_q15(phase + 0x40000000u); }
+inline int16_t cos_q15(uint32_t phase) {
+  return sin_q15(phase + 0x40000000u);
+}
 
 // Sign of sin / cos of the phase: +1 or -1.
-inline int32_t square_i(uint32_t phase) { return (phase & 0x80000000u) ? -1 : 1; }
-inline int32_t square_q(uint32_t phase) { return ((phase + 0x40000000u) & 0x80000000u) ? -1 : 1; }
+inline int32_t square_i(uint32_t phase) {
+  return (phase & 0x80000000u) ? -1 : 1;
+}
+inline int32_t square_q(uint32_t phase) {
+  return ((phase + 0x40000000u) & 0x80000000u) ? -1 : 1;
+}
 
 // A free-running phase accumulator.
 struct Nco {

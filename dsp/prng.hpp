@@ -31,7 +31,9 @@ inline uint64_t splitmix64(uint64_t& x) {
   return z ^ (z >> 31);
 }
 
-inline uint64_t rotl64(uint64_t x, unsigned k) { return (x << k) | (x >> (64u - k)); }
+inline uint64_t rotl64(uint64_t x, unsigned k) {
+  return (x << k) | (x >> (64u - k));
+}
 
 // sigma of gauss_raw() in Q16: round(sqrt(4 * (65536^2 - 1) / 12) * 65536).
 static const int64_t kGaussSigmaQ16 = 2479700524ll;
@@ -63,7 +65,8 @@ class Xoshiro256ss {
   // Irwin-Hall(4) sample, mean 0, sigma kGaussSigmaQ16 / 2^16, range +-131070.
   int32_t gauss_raw() {
     const uint64_t r = next();
-    const int32_t s = static_cast<int32_t>(r & 0xFFFFu) + static_cast<int32_t>((r >> 16) & 0xFFFFu) +
+    const int32_t s = static_cast<int32_t>(r & 0xFFFFu) +
+                      static_cast<int32_t>((r >> 16) & 0xFFFFu) +
                       static_cast<int32_t>((r >> 32) & 0xFFFFu) + static_cast<int32_t>(r >> 48);
     return s - 2 * 65535;
   }

@@ -18,7 +18,9 @@ static const unsigned kVoltFracBits = 27;
 static const int32_t kOneVolt = int32_t{1} << kVoltFracBits;
 
 // Conversions for design code and tests (never used inside a bit-exact process path).
-inline double volts_from_q27(int32_t v) { return static_cast<double>(v) / kOneVolt; }
+inline double volts_from_q27(int32_t v) {
+  return static_cast<double>(v) / kOneVolt;
+}
 inline int32_t q27_from_volts(double v) {
   const double s = v * kOneVolt;
   return static_cast<int32_t>(s >= 0 ? s + 0.5 : s - 0.5);

@@ -1,0 +1,112 @@
+// The whole demodulator shield, composed: synthesis -> TIA -> band-pass per carrier -> PLL per
+// carrier (fed by the sum of the three photodiodes' band-passed signals) -> lock-in per
+// photodiode and carrier -> ADC through its multiplexer schedule. docs/dsp.md has the diagram.
+//
+// Arithmetic contract: that of each block (see their headers); the composition adds only the
+// PLL input sum, sat32(bp_l + bp_r + bp_m) in Q27 volts (three values of at most the band-pass
+// rail each, so saturation never triggers at the default rails). Channel c of the ADC carries
+// carrier c / 3, photodiode c % 3 (ch = 3 * carrier + photodiode).
+//
+// The chain is streaming: run_frame() produces one 10 ms frame (kSamplesPerFrame samples),
+// pulling envelope points from a PointSource as the synthesis needs them.
+#ifndef HC_DSP_CHAIN_HPP
+#define HC_DSP_CHAIN_HPP
+
+#include <stdint.h>
+
+#include <functional>
+#include <vector>
+
+#include "dsp/adc.hpp"
+#include "dsp/bandpass.hpp"
+#include "dsp/digest.hpp"
+#include "dsp/lockin.hpp"
+#include "dsp/pll.hpp"
+#include "dsp/synthesis.hpp"
+#include "dsp/tia.hpp"
+
+namespace hc {
+
+static const int kNumChannels = kNumPhotodiodes * kNumCarriers;
+
+inline int channel_of(int carrier, int pd) {
+  return kNumPhotodiodes * carrier + pd;
+}
+
+struct ChainParams {
+  SynthesisParams synth;       // LED carriers, ambient, noise
+  TiaParams tia;               // one per photodiode, identical
+  BandpassParams bandpass;     // q, gain, rails; f0 is each LED's nominal carrier
+  PllParams pll;               // loop design; carrier_hz is each LED's nominal carrier
+  LockinParams lockin;         // one per photodiode and carrier, identical
+  AdcParams adc;               // the one converter
+  AdcScheduleParams schedule;  // its multiplexer schedule
+  double nominal_hz[kNumCarriers] = {11000.0, 17000.0};  // what the receiver is tuned to
+  // Record the PLL state every trace_decimation samples (0 = no trace).
+  uint32_t trace_decimation = 0;
+
+  // The paper's two setups (Sensors 2017 §4 and §5): the XY table with its 11/17 kHz LED board
+  // (only the 17 kHz LED lit in the experiment: the caller's envelopes say so), and the robot's
+  // 5/11 kHz bar.
+  static ChainParams xy_table();
+  static ChainParams robot();
+};
+
+// One conversion: sample index within the frame, channel, code, and the lock-in voltage the
+// sample-and-hold saw.
+struct ChainConversion {
+  uint32_t sample;
+  int channel;
+  uint16_t code;
+  int32_t v_q27;
+};
+
+struct PllTracePoint {
+  uint64_t sample;  // absolute sample index
+  uint32_t freq_word[kNumCarriers];
+  int32_t lock_metric[kNumCarriers];
+  bool locked[kNumCarriers];
+};
+
+struct ChainFrame {
+  uint64_t index = 0;                          // frame number since reset
+  std::vector<ChainConversion> conversions;    // in time order
+  bool locked[kNumCarriers] = {false, false};  // lock flags at the frame's end
+  uint32_t freq_word[kNumCarriers] = {0, 0};   // NCO words at the frame's end
+  int32_t lock_metric[kNumCarriers] = {0, 0};  // Q2.30 at the frame's end
+  uint64_t state_digest = 0;                   // whole-chain state at the frame's end
+  std::vector<PllTracePoint> trace;
+};
+
+// Envelope point j (1 kHz) on demand.
+typedef std::function<SynthesisPoint(uint64_t j)> PointSource;
+
+class Chain {
+ public:
+  explicit Chain(const ChainParams& p);
+  void reset();
+  // Runs one frame; `out` is overwritten (its vectors keep their capacity).
+  void run_frame(const PointSource& src, ChainFrame& out);
+  void digest(Digest& d) const;
+  const ChainParams& params() const { return p_; }
+  const AdcSchedule& schedule() const { return adc_.schedule(); }
+
+ private:
+  ChainParams p_;
+  Synthesis synth_;
+  std::vector<Tia> tia_;        // [pd]
+  std::vector<Bandpass> bp_;    // [carrier * 3 + pd]
+  std::vector<Pll> pll_;        // [carrier]
+  std::vector<Lockin> lockin_;  // [carrier * 3 + pd]
+  AdcSampler adc_;
+  uint64_t n_ = 0;           // samples since reset
+  uint64_t next_point_ = 0;  // next envelope point to push
+  uint64_t frames_ = 0;
+  bool locked_[kNumCarriers] = {false, false};
+  uint32_t word_[kNumCarriers] = {0, 0};
+  int32_t metric_[kNumCarriers] = {0, 0};
+};
+
+}  // namespace hc
+
+#endif  // HC_DSP_CHAIN_HPP

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Sets up a fresh Debian 12 machine (as root), builds the project and runs the main job:
+# the signal chain's demonstration on its embedded default setups, with a printed summary,
+# CSV streams and plots under out/demo/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ "$(id -u)" -eq 0 ]; then
+  tools/setup.sh
+else
+  echo "main.sh: not root, skipping package installation (run tools/setup.sh as root once)" >&2
+fi
+cmake --preset default >/dev/null
+cmake --build --preset default -j "$(nproc)" --target hypercube
+exec build/default/tools/hypercube demo --out out/demo "$@"

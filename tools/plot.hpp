@@ -1,0 +1,19 @@
+// Plots through gnuplot (Debian's gnuplot-nox, pngcairo terminal), and atomic file writes.
+#ifndef HC_TOOLS_PLOT_HPP
+#define HC_TOOLS_PLOT_HPP
+
+#include <string>
+
+namespace hc::tools {
+
+// Writes `text` to `path` through a temporary file in the same folder and a rename, so a crash
+// never leaves a partial file under the final name. Throws std::runtime_error naming the path.
+void write_file_atomic(const std::string& path, const std::string& text);
+
+// Runs gnuplot on `script` (written next to `png` as png + ".gp"), time-limited to 30 s.
+// Returns an empty string on success, else a message saying what failed and what to do.
+std::string gnuplot_png(const std::string& png, const std::string& script);
+
+}  // namespace hc::tools
+
+#endif  // HC_TOOLS_PLOT_HPP
