@@ -72,12 +72,14 @@ PllDesign pll_design(const PllParams& p) {
   return d;
 }
 
-double PllDesign::predicted_lock_time_s(double offset_hz) const {
+double PllDesign::predicted_lock_time_s(double offset_hz, double hangup_rad) const {
   const double dw = 2.0 * M_PI * offset_hz;
   const double pull_in = dw * dw / (2.0 * zeta * wn * wn * wn);
   const double settle = 4.0 / (zeta * wn);
   const double detect = lock_tau_s * std::log(1.0 / (1.0 - lock_assert));
-  return pull_in + settle + detect;
+  const double lambda = wn * (zeta + std::sqrt(zeta * zeta + 1.0));
+  const double hangup = hangup_rad < M_PI / 2 ? std::log(M_PI / 2 / hangup_rad) / lambda : 0.0;
+  return pull_in + settle + detect + hangup;
 }
 
 double PllDesign::predicted_unlock_time_s() const {

@@ -85,8 +85,12 @@ struct PllDesign {
 
   // Predicted time (s) from reset to the lock flag for an input offset of offset_hz: Gardner's
   // pull-in time dw^2 / (2 zeta wn^3), plus settling 4 / (zeta wn), plus the lock filter's rise
-  // from 0 to the assert threshold, tau ln(1 / (1 - assert)).
-  double predicted_lock_time_s(double offset_hz) const;
+  // from 0 to the assert threshold, tau ln(1 / (1 - assert)), plus the hang-up near the unstable
+  // point (initial phase error ~ pi): escape from hangup_rad to pi/2 at the rate of the loop
+  // linearised there, lambda = wn (zeta + sqrt(zeta^2 + 1)): ln(pi / (2 hangup_rad)) / lambda.
+  // A uniformly random initial phase starts within 0.01 rad of the unstable trajectory with
+  // probability 0.3 %.
+  double predicted_lock_time_s(double offset_hz, double hangup_rad = 0.01) const;
   // Predicted time (s) for the lock flag to drop once the input is removed: the lock filter's
   // decay from 1 to the deassert threshold, tau ln(1 / deassert).
   double predicted_unlock_time_s() const;

@@ -72,24 +72,27 @@ int lock_sample(Pll& pll, double f_hz, double phase0, int n_max, double amplitud
   return -1;
 }
 
-// Worst lock time over 8 random initial phases and both signs of the LED offset.
+// Worst lock time over initial phases on a 1-degree grid (which covers the hang-up near an initial
+// error of pi) and both signs of the LED offset, against the design's predicted bound.
 void expect_locks_within_predicted_time(double carrier_hz) {
   Pll pll(params_for(carrier_hz));
   const double predicted = pll.design().predicted_lock_time_s(kLedOffset * carrier_hz);
   ASSERT_LE(predicted, 0.020) << "design must lock within 20 ms from a 1 % offset";
   int worst = 0;
-  for (uint64_t seed = 1; seed <= 8; ++seed) {
+  double sum = 0;
+  for (int deg = 0; deg < 360; ++deg) {
     for (double sign : {+1.0, -1.0}) {
       pll.reset();
-      const int n =
-          lock_sample(pll, carrier_hz * (1 + sign * kLedOffset), random_phase(seed), samples(0.1));
-      ASSERT_GE(n, 0) << "no lock, seed " << seed << " sign " << sign;
-      EXPECT_LE(n, samples(predicted)) << "seed " << seed << " sign " << sign;
+      const int n = lock_sample(pll, carrier_hz * (1 + sign * kLedOffset), kTwoPi * deg / 360.0,
+                                samples(0.1));
+      ASSERT_GE(n, 0) << "no lock, phase " << deg << " deg, sign " << sign;
+      EXPECT_LE(n, samples(predicted)) << "phase " << deg << " deg, sign " << sign;
       worst = std::max(worst, n);
+      sum += n;
     }
   }
-  std::printf("  [%g Hz] worst lock time %.2f ms, predicted bound %.2f ms\n", carrier_hz,
-              worst * 1e3 / kFs, predicted * 1e3);
+  std::printf("  [%g Hz, +-1 %%] lock time mean %.2f ms, worst %.2f ms, predicted bound %.2f ms\n",
+              carrier_hz, sum / 720 * 1e3 / kFs, worst * 1e3 / kFs, predicted * 1e3);
 }
 
 }  // namespace
@@ -113,11 +116,16 @@ TEST(PllTest, PullsInFromTheEdgeOfTheLockRange) {
       Pll pll(params_for(fc));
       const double offset = sign * (pll.params().tuning_range - margin);
       const double predicted = pll.design().predicted_lock_time_s(std::fabs(offset) * fc);
-      const int n = lock_sample(pll, fc * (1 + offset), random_phase(3), samples(0.2));
-      ASSERT_GE(n, 0) << fc << " Hz, offset " << offset;
-      EXPECT_LE(n, samples(predicted)) << fc << " Hz, offset " << offset;
-      std::printf("  [%g Hz, %+.1f %%] pull-in %.1f ms, predicted %.1f ms\n", fc, offset * 100,
-                  n * 1e3 / kFs, predicted * 1e3);
+      int worst = 0;
+      for (int deg = 0; deg < 360; deg += 45) {
+        pll.reset();
+        const int n = lock_sample(pll, fc * (1 + offset), kTwoPi * deg / 360, samples(0.2));
+        ASSERT_GE(n, 0) << fc << " Hz, offset " << offset << ", phase " << deg;
+        EXPECT_LE(n, samples(predicted)) << fc << " Hz, offset " << offset << ", phase " << deg;
+        worst = std::max(worst, n);
+      }
+      std::printf("  [%g Hz, %+.1f %%] pull-in worst %.1f ms, predicted %.1f ms\n", fc,
+                  offset * 100, worst * 1e3 / kFs, predicted * 1e3);
     }
   }
 }
@@ -183,6 +191,33 @@ TEST(PllTest, DoesNotLockOutsideTheLockRange) {
       std::printf("  [%g Hz, input %.0f Hz] max lock metric %.3f (assert at %.2f)\n", fc, f,
                   max_metric / 1073741824.0, pll.params().lock_assert);
     }
+  }
+}
+
+// Anti-windup: 100 ms of an input beyond the range (+8 %) leave the NCO and its clamped integrator
+// inside the +-5 % range; when the input returns to +1 % the loop pulls in, in the time predicted
+// for the offset between the NCO's frequency at that moment (mean over the last 1 ms) and the
+// input.
+TEST(PllTest, RecoversFromOutOfRangeInputWithoutWindup) {
+  for (double fc : {5000.0, 11000.0, 17000.0}) {
+    Pll pll(params_for(fc));
+    Sine s{kAmplitudeV, 0.7};
+    double nco_hz = 0;
+    for (int n = 0; n < samples(0.1); ++n) {
+      const PllOut o = pll.process(hc::q27_from_volts(s.next(fc * 1.08)));
+      ASSERT_LE(o.freq_word, pll.coeffs().w0 + pll.coeffs().dw);
+      if (n >= samples(0.099)) nco_hz += double(o.freq_word) * kFs / 4294967296.0;
+    }
+    nco_hz /= samples(0.001);
+    const double f = fc * (1 + kLedOffset);
+    const double predicted = pll.design().predicted_lock_time_s(std::fabs(nco_hz - f));
+    int n = 0;
+    while (n < samples(0.2) && !pll.process(hc::q27_from_volts(s.next(f))).locked) ++n;
+    EXPECT_LE(n, samples(predicted)) << fc;
+    std::printf(
+        "  [%g Hz] NCO at %+.2f %% after 100 ms at +8 %%; relock at +1 %% in %.1f ms "
+        "(predicted %.1f ms)\n",
+        fc, (nco_hz / fc - 1) * 100, n * 1e3 / kFs, predicted * 1e3);
   }
 }
 
