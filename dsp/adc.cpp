@@ -161,8 +161,8 @@ Adc::Adc(const AdcParams& p)
   check_vref("adc.vref_v", p.vref_v);
   if (!(std::fabs(p.offset_lsb) <= 64.0)) bad("adc.offset_lsb", "in [-64, 64] LSB", p.offset_lsb);
   if (!(std::fabs(p.gain_error) < 0.5)) bad("adc.gain_error", "in (-0.5, 0.5)", p.gain_error);
-  if (!(p.noise_lsb >= 0.0) || !(p.noise_lsb <= 16.0)) {
-    bad("adc.noise_lsb", "in [0, 16] LSB", p.noise_lsb);
+  if (!(p.noise_lsb >= 0.0) || !(p.noise_lsb <= 8.0)) {
+    bad("adc.noise_lsb", "in [0, 8] LSB", p.noise_lsb);
   }
   if (!p.transitions_q27.empty()) {
     if (p.transitions_q27.size() != kAdcTransitions) {
@@ -187,7 +187,7 @@ Adc::Adc(const AdcParams& p)
     }
   }
   noise_sigma_q16_ = static_cast<int64_t>(std::llround(p.noise_lsb * lsb * 65536.0));
-  // gauss_scaled needs sigma_q16 < 2^40: 16 LSB at 15 V is 2^37.9.
+  // gauss_scaled needs sigma_q16 < 2^40: 8 LSB at 15 V is 1.03e12 < 2^40 = 1.10e12.
 }
 
 void Adc::reset() {

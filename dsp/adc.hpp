@@ -50,7 +50,7 @@ struct AdcParams {
   double offset_lsb = 0.0;
   // Gain error, fraction (0.001 = +0.1 %: codes 0.1 % high). |gain_error| < 0.5.
   double gain_error = 0.0;
-  // Input-referred Gaussian noise sigma, LSB (>= 0, <= 16). 0 = noiseless.
+  // Input-referred Gaussian noise sigma, LSB (>= 0, <= 8). 0 = noiseless.
   double noise_lsb = 0.0;
   // Noise generator seed and stream (prng::Xoshiro256ss(seed, stream)).
   uint64_t seed = 1;

@@ -168,7 +168,7 @@ TEST(AdcTest, ExactCodesAtKnownVoltages) {
 
 TEST(AdcTest, InternalReferencesQuantizeExactly) {
   // 2.56 V: 100 LSB = 0.25 V = 2^25 in the decimal world, but the double 2.56 is 5.3e-17
-  // above 2.56, so the exact level is ceil(33554432.0000007) = 2^25 + 1: the block follows the
+  // above 2.56, so the exact level is ceil(2^25 + 7e-10) = 2^25 + 1: the block follows the
   // double Vref exactly (at such a tie the twin's double arithmetic may round either way).
   AdcParams p;
   p.vref_v = kAdcVrefInternal2V56;
