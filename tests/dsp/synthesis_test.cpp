@@ -489,7 +489,7 @@ TEST(SynthesisTest, AgreesWithDoubleTwinWithinStatedBoundNoiseOff) {
   double worst = 0;
   int32_t iq[3];
   double ir[3];
-  uint32_t j = 0;
+  int j = 0;
   for (int n = 0; n < 40000; ++n) {
     while (s.needs_point()) {
       // A changing stimulus: envelopes ramp, ambient wanders up to 5 uA.
@@ -588,4 +588,33 @@ TEST(SynthesisTest, BadPointsAndOutOfOrderCallsAreRejected) {
   for (uint32_t m = 0; m < kSamplesPerEnvelope; ++m) s.process(i);
   EXPECT_TRUE(s.needs_point());  // one point per segment after the first two
   EXPECT_THROW(s.process(i), std::logic_error);
+}
+
+TEST(SynthesisTest, GoldenDigestOfAReferenceScenarioIsPinned) {
+  // Any change of numeric behaviour moves these values (same on g++ and clang++, any -O level).
+  SynthesisParams p;
+  p.ballast = hc::BallastParams::fluorescent();
+  p.pwm = hc::PwmParams::led_lamp();
+  p.noise.seed = 2026;
+  Synthesis s(p);
+  hc::Digest stream;
+  SynthesisPoint pt = point(250000, 3000000);
+  int32_t i[3];
+  for (int n = 0; n < 40000; ++n) {  // 100 ms
+    while (s.needs_point()) {
+      s.push(pt);
+      pt.env[1][0] += 2500;
+      pt.env[2][1] -= 1500;
+      pt.ambient[0] += 10000;
+    }
+    s.process(i);
+    for (int pd = 0; pd < 3; ++pd) stream.i32(i[pd]);
+  }
+  hc::Digest state;
+  s.digest(state);
+  std::printf("[ figure   ] golden digests: stream 0x%016llx state 0x%016llx\n",
+              static_cast<unsigned long long>(stream.value()),
+              static_cast<unsigned long long>(state.value()));
+  EXPECT_EQ(stream.value(), 0xf2d185229f643e43ull);
+  EXPECT_EQ(state.value(), 0x91a6a1b176093c77ull);
 }
