@@ -13,8 +13,7 @@
 // * Input and output: int32_t Q27 volts. Coefficients: int32_t Q2.29 for the defaults (the shift
 //   drops below 29 only if gain is so large that sum|coefficients| would exceed 2^31).
 // * Accumulator int64_t, exact; one rounding (half up, first-order error feedback) at the output;
-//   output clamped to
-//   +-round(rail_v * 2^27) and stored clamped (the op-amp saturates).
+//   output clamped to +-round(rail_v * 2^27) and stored clamped (the op-amp saturates).
 #ifndef HC_DSP_BANDPASS_HPP
 #define HC_DSP_BANDPASS_HPP
 

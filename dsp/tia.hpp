@@ -21,7 +21,7 @@
 // -------------------
 // * Input: int32_t picoamperes. Output: int32_t Q27 volts, clamped to +-round(rail_v * 2^27).
 // * TIA stage: hc::Biquad (dsp/biquad.hpp) with a2 = 0, coefficients in Q27-LSB per pA with S
-//   fractional bits (S = 25 for Rf = 100 kOhm: the gain 13.4 LSB/pA needs the headroom), int64
+//   fractional bits (S = 26 for Rf = 100 kOhm: the gain 13.4 LSB/pA needs the headroom), int64
 //   accumulator, one rounding half up, output clamped to the rails and stored clamped.
 // * Coupling stage, written as y = k v - u with u[n] = u[n-1] + c (k v[n-1] - u[n-1]) (u is the
 //   coupling capacitor's charge): k v and u are int64_t Q51 volts (24 fractional bits below the

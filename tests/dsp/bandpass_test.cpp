@@ -175,6 +175,18 @@ TEST(BandpassTest, RejectsDcToWithinRoundingFloor) {
   }
 }
 
+// Defaults keep the full Q2.29 coefficient format (dsp/biquad.hpp: sum|coeff| <= 2^31), and a
+// gain so large that it would not fit lowers the shift instead of overflowing.
+TEST(BandpassTest, CoefficientsAreQ2p29ForDefaultsAndShiftDownForHugeGain) {
+  for (double f0 : kCarriers) EXPECT_EQ(Bandpass(at(f0)).coeffs().shift, 29u) << f0;
+  BandpassParams p = at(17000.0);
+  p.gain = 200.0;
+  const Bandpass big(p);
+  EXPECT_LT(big.coeffs().shift, 29u);
+  const auto h = d::response(big.coeffs(), 17000.0, kFs);
+  EXPECT_NEAR(std::abs(h), 200.0, 200.0 * 0.001);
+}
+
 // A carrier large enough to drive the output past the rails clips at exactly +-rail_v.
 TEST(BandpassTest, OutputClipsAtTheRails) {
   Bandpass bp(at(11000.0));

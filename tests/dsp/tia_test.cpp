@@ -112,6 +112,57 @@ TEST(TiaTest, QuantisedResponseMatchesAnalogWithinTenthDbAndOneDegree) {
   }
 }
 
+// The coupling stage's 64x32 multiply is exact: floor(d c / 2^n + 1/2) against 128-bit
+// arithmetic, over edge values and a pseudo-random sweep of the ranges the stage uses.
+TEST(TiaTest, Mul64x32ShiftRoundIsExact) {
+  __extension__ typedef __int128 i128;
+  auto want = [](int64_t dd, int32_t cc, unsigned n) {
+    const i128 p = static_cast<i128>(dd) * cc + (static_cast<i128>(1) << (n - 1));
+    i128 q = p / (static_cast<i128>(1) << n);
+    if (p < 0 && q * (static_cast<i128>(1) << n) != p) --q;  // floor
+    return static_cast<int64_t>(q);
+  };
+  const int64_t ds[] = {0,
+                        1,
+                        -1,
+                        (int64_t{1} << 56) - 1,
+                        -(int64_t{1} << 56),
+                        0xFFFFFFFFll,
+                        -0x100000000ll,
+                        123456789012345ll,
+                        -987654321098765ll};
+  const int32_t cs[] = {0, 1, -1, 1292284355, hc::fx::kInt32Max, hc::fx::kInt32Min, 77};
+  for (int64_t dd : ds) {
+    for (int32_t cc : cs) {
+      for (unsigned n : {33u, 38u, 50u, 62u}) {
+        ASSERT_EQ(hc::mul64x32_shr_round(dd, cc, n), want(dd, cc, n))
+            << dd << " " << cc << " " << n;
+      }
+    }
+  }
+  uint64_t x = 0x9E3779B97F4A7C15ull;
+  for (int k = 0; k < 100000; ++k) {
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    const int64_t dd = static_cast<int64_t>(x) >> 7;  // |d| < 2^56
+    const int32_t cc = static_cast<int32_t>(x >> 32);
+    const unsigned n = 33u + static_cast<unsigned>(x % 30u);
+    ASSERT_EQ(hc::mul64x32_shr_round(dd, cc, n), want(dd, cc, n)) << dd << " " << cc << " " << n;
+  }
+}
+
+// The coefficient formats stated in dsp/tia.hpp: TIA section Q26 (LSB per pA), coupling leak
+// c = 1 - e^{-2 pi 300 / 400000} in Q38.
+TEST(TiaTest, DefaultCoefficientFormatsAreAsDocumented) {
+  const Tia tia(TiaParams{});
+  EXPECT_EQ(tia.coeffs().tia.shift, 26u);
+  EXPECT_EQ(tia.coeffs().tia.a2, 0);
+  EXPECT_EQ(tia.coeffs().hp_shift, 38u);
+  EXPECT_EQ(tia.coeffs().hp_c, 1292284355);
+  EXPECT_EQ(tia.coeffs().rail, hc::q27_from_volts(2.4));
+}
+
 // The coupling high-pass passes the carriers with the analog gain to 0.1 % or better (the
 // lock-in's linearity budget) and is exactly 1 at Nyquist.
 TEST(TiaTest, CouplingPassbandGainIsUnityToTheLockinBudget) {
