@@ -15,7 +15,8 @@ std::vector<int32_t> frame(double f_hz) {
   std::vector<int32_t> x(hc::kSamplesPerFrame);
   for (size_t n = 0; n < x.size(); ++n) {
     const double t = static_cast<double>(n) / hc::kFs;
-    x[n] = hc::q27_from_volts(0.1 * std::sin(2.0 * M_PI * f_hz * t) + 1e-3 * std::sin(7.1 * static_cast<double>(n)));
+    x[n] = hc::q27_from_volts(0.1 * std::sin(2.0 * M_PI * f_hz * t) +
+                              1e-3 * std::sin(7.1 * static_cast<double>(n)));
   }
   return x;
 }

@@ -231,19 +231,26 @@ TEST(PllTest, PhaseErrorAfterLockBelow10mrad) {
       Pll pll(params_for(fc));
       Sine s{kAmplitudeV, random_phase(9)};
       const double f = fc * (1 + offset);
-      double sum = 0;
+      double sum = 0, sum2 = 0;
       int count = 0;
       for (int n = 0; n < samples(0.05); ++n) {
         const double truth = s.phase;
         const PllOut o = pll.process(hc::q27_from_volts(s.next(f)));
         if (n >= samples(0.04)) {
-          sum += wrap_pi(nco_rad(o.phase) - truth);
+          const double e = wrap_pi(nco_rad(o.phase) - truth);
+          sum += e;
+          sum2 += e * e;
           ++count;
         }
       }
       const double mean = sum / count;
+      const double ripple = std::sqrt(sum2 / count - mean * mean);
       EXPECT_LT(std::fabs(mean), 0.01) << fc << " Hz, offset " << offset;
-      std::printf("  [%g Hz, %+.0f %%] mean phase error %.2e rad\n", fc, offset * 100, mean);
+      // The 2f ripple left by the ripple pole: (4/pi) kp (fp / 2f) / (2 pi 2f) = 2.8 mrad peak at
+      // 5 kHz, 1/f^2 above.
+      EXPECT_LT(ripple, 0.003) << fc << " Hz, offset " << offset;
+      std::printf("  [%g Hz, %+.0f %%] mean phase error %.2e rad, rms ripple %.2e rad\n", fc,
+                  offset * 100, mean, ripple);
     }
   }
 }
@@ -364,13 +371,14 @@ TEST(PllTest, LocksAndTracksAt10dBSnr) {
     Sine s{kAmplitudeV, random_phase(8)};
     const double f = fc * 1.01;
     int locked_at = -1, unlocked_samples = 0;
-    double sum = 0, sum2 = 0;
+    double sum = 0, sum2 = 0, metric = 0;
     for (int n = 0; n < n_total; ++n) {
       const double truth = s.phase;
       const PllOut o = pll.process(hc::q27_from_volts(s.next(f) + scale * noise[size_t(n)]));
       if (o.locked && locked_at < 0) locked_at = n;
       if (n >= n_meas) {
         unlocked_samples += !o.locked;
+        metric += o.lock_metric / 1073741824.0;
         const double e = wrap_pi(nco_rad(o.phase) - truth);
         sum += e;
         sum2 += e * e;
@@ -386,8 +394,9 @@ TEST(PllTest, LocksAndTracksAt10dBSnr) {
     EXPECT_LT(rms, 1.5 * theory) << fc;
     EXPECT_LT(std::fabs(mean), 0.05) << fc;  // 0.05 rad: 3 sigma of a 200 ms mean of the jitter
     std::printf(
-        "  [%g Hz, 10 dB] lock %.2f ms, rms jitter %.4f rad (linear theory %.4f), mean %.4f\n", fc,
-        locked_at * 1e3 / kFs, rms, theory, mean);
+        "  [%g Hz, 10 dB] lock %.2f ms, rms jitter %.4f rad (linear theory %.4f), mean %.4f, "
+        "mean lock metric %.3f\n",
+        fc, locked_at * 1e3 / kFs, rms, theory, mean, metric / m);
   }
 }
 
