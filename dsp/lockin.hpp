@@ -97,7 +97,8 @@ struct LockinCoeffs {
 
 namespace lockin_detail {
 
-// round_half_up(x * c / 2^n) for |x| < 2^62, any int32 c, 1 <= n <= 62, exactly: x = hi 2^32 + lo
+// round_half_up(x * c / 2^n) for |x| < 2^62, any int32 c, 1 <= n <= 62 and |x c / 2^n| < 2^62
+// (every use here: |c / 2^n| < 1, or the gain with n >= 35), exactly: x = hi 2^32 + lo
 // with 0 <= lo < 2^32, so x c = (hi c) 2^32 + lo c with both partial products in int64
 // (|hi c| < 2^61, |lo c| < 2^63). For n >= 33 the rounding constant and the low product's
 // floor(/2^32) fold into the high product before the one final shift (floor of a floor is

@@ -121,16 +121,24 @@ double deg_of(std::complex<double> h) {
 TEST(LockinTest, WideMultiplyIsTheExactlyRoundedProduct) {
   __extension__ typedef __int128 i128;
   hc::prng::Xoshiro256ss rng(7, 1);
+  int checked = 0;
   for (int i = 0; i < 200000; ++i) {
     const int64_t x = static_cast<int64_t>(rng.next()) >> 2;  // |x| < 2^62
     const int32_t c = static_cast<int32_t>(rng.next_u32());
     const unsigned n = 1 + static_cast<unsigned>(rng.next() % 62);
-    const i128 p = static_cast<i128>(x) * c + (static_cast<i128>(1) << (n - 1));
+    const i128 exact = static_cast<i128>(x) * c;
+    if (exact >= (static_cast<i128>(1) << (62 + n)) ||
+        -exact >= (static_cast<i128>(1) << (62 + n))) {
+      continue;  // the contract: |x c / 2^n| < 2^62
+    }
+    const i128 p = exact + (static_cast<i128>(1) << (n - 1));
     i128 q = p / (static_cast<i128>(1) << n);
     if (p % (static_cast<i128>(1) << n) != 0 && p < 0) --q;  // floor
     ASSERT_EQ(hc::lockin_detail::mul_s64_round(x, c, n), static_cast<int64_t>(q))
         << x << " * " << c << " >> " << n;
+    ++checked;
   }
+  EXPECT_GT(checked, 80000);  // about half the random (x, c, n) meet the contract
 }
 
 TEST(LockinTest, CoefficientsCarry31SignificantBits) {
@@ -311,18 +319,24 @@ TEST(LockinTest, SquareMixerWithoutSineIsTheSampledSwitch) {
 }
 
 TEST(LockinTest, Flicker100HzRejectedByAtLeast60dB) {
-  for (double fc : {5e3, 11e3, 17e3}) {
-    const double r = rejection_db(100.0, fc);
-    std::printf("lockin: 100 Hz into the %.0f kHz lock-in: rejection %.1f dB\n", fc / 1e3, r);
-    EXPECT_GE(r, 60.0) << fc;
+  for (MixerKind m : {MixerKind::Square, MixerKind::Sine}) {
+    for (double fc : {5e3, 11e3, 17e3}) {
+      const double r = rejection_db(100.0, fc, m);
+      std::printf("lockin: %s ref, 100 Hz into the %.0f kHz lock-in: rejection %.1f dB\n",
+                  m == MixerKind::Square ? "square" : "sine", fc / 1e3, r);
+      EXPECT_GE(r, 60.0) << fc;
+    }
   }
 }
 
 TEST(LockinTest, Ballast40kHzRejectedByAtLeast40dB) {
-  for (double fc : {5e3, 11e3, 17e3}) {
-    const double r = rejection_db(40e3, fc);
-    std::printf("lockin: 40 kHz into the %.0f kHz lock-in: rejection %.1f dB\n", fc / 1e3, r);
-    EXPECT_GE(r, 40.0) << fc;
+  for (MixerKind m : {MixerKind::Square, MixerKind::Sine}) {
+    for (double fc : {5e3, 11e3, 17e3}) {
+      const double r = rejection_db(40e3, fc, m);
+      std::printf("lockin: %s ref, 40 kHz into the %.0f kHz lock-in: rejection %.1f dB\n",
+                  m == MixerKind::Square ? "square" : "sine", fc / 1e3, r);
+      EXPECT_GE(r, 40.0) << fc;
+    }
   }
 }
 
@@ -601,4 +615,35 @@ TEST(LockinTest, BadParamsThrowNamingTheParameter) {
   LockinParams ok;
   ok.lpf_hz = 199999.0;
   EXPECT_NO_THROW(Lockin{ok});
+}
+
+TEST(LockinTest, FullScaleInputsStayInsideTheStateRange) {
+  // Worst cases for the int64 states: full-scale int32 inputs (+-16 V) as squares at several
+  // frequencies (a square at the resonance-free Butterworth still drives both states hardest) and
+  // as random +-full-scale, for every mixer. The contract bounds the states by 2^58
+  // (mul_s64_round needs < 2^62); the output must sit on a rail or between them.
+  const int64_t bound = int64_t{1} << 58;
+  for (MixerKind m : {MixerKind::Square, MixerKind::SquareSampled, MixerKind::Sine}) {
+    for (double f : {0.0, 30.0, 100.0, 300.0, 11000.0, 199000.0}) {
+      LockinParams p = params(m);
+      p.rail_lo_v = -15.9;
+      p.rail_hi_v = 15.9;
+      p.gain = 1.0;
+      Lockin lk(p);
+      hc::prng::Xoshiro256ss rng(5, 5);
+      hc::nco::Nco ref(word_hz(11000), 0), in(word_hz(f), 0);
+      int64_t worst = 0;
+      for (int n = 0; n < 100000; ++n) {
+        const uint32_t pr = ref.step(), pi = in.step();
+        const bool hi = f == 0.0 ? (rng.next() >> 63) != 0 : hc::nco::square_i(pi) > 0;
+        const int32_t x = hi ? hc::fx::kInt32Max : hc::fx::kInt32Min;
+        const int32_t y = lk.process(x, hc::nco::square_i(pr), hc::nco::sin_q15(pr));
+        ASSERT_GE(y, lk.coeffs().rail_lo_q27);
+        ASSERT_LE(y, lk.coeffs().rail_hi_q27);
+        worst = std::max({worst, lk.state1() < 0 ? -lk.state1() : lk.state1(),
+                          lk.state2() < 0 ? -lk.state2() : lk.state2()});
+      }
+      EXPECT_LT(worst, bound) << f;
+    }
+  }
 }
