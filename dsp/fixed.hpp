@@ -6,9 +6,10 @@
 //   q15_t = Q0.15 in int16_t, q31_t = Q0.31 in int32_t; other formats say their n explicitly.
 // * Products are always formed in the next wider type (int32 -> int64) before any shift, so no
 //   expression relies on the width of `int` (16 bits on AVR) and no signed overflow can occur.
-// * Right shifts are written out: `shr_floor` rounds toward minus infinity, `shr_round` rounds half
-//   up (toward +inf), both defined for negative operands without relying on the compiler's
-//   arithmetic shift of negative values (implementation-defined before C++20).
+// * Right shifts are named for their rounding: `shr_floor` rounds toward minus infinity,
+//   `shr_round` rounds half up (toward +inf), both for negative operands too (C++20 defines >> of
+//   a negative value as floor; g++/clang++/avr-g++ document the same; other compilers get a
+//   portable formula).
 // * Saturation is explicit: `sat32`/`sat16` clamp a wide value into range, never wrap.
 // * No floating point, no libm: everything here is bit-exact on g++, clang++ and avr-g++ 5.4
 //   (gnu++11, no C++ standard library), at any optimisation level.
@@ -46,13 +47,18 @@ inline int32_t clamp32(int32_t x, int32_t lo, int32_t hi) {
   return x < lo ? lo : (x > hi ? hi : x);
 }
 
-// floor(x / 2^n) for 0 <= n <= 62, exact for every int64 x.
+// floor(x / 2^n) for 0 <= n <= 63, exact for every int64 x.
+// C++20 defines >> of a negative value as floor division by 2^n; g++ and clang++ document the
+// same (sign-extending shift) for earlier standards, avr-g++ 5.4 included. Any other compiler
+// gets the portable formula, which the tests check against exact division.
 inline int64_t shr_floor(int64_t x, unsigned n) {
-  if (n == 0) return x;
+#if (__cplusplus >= 202002L) || defined(__GNUC__) || defined(__clang__)
+  return x >> n;
+#else
   if (x >= 0) return static_cast<int64_t>(static_cast<uint64_t>(x) >> n);
-  // For x < 0: floor(x / 2^n) = -ceil(-x / 2^n) = -((-x - 1) / 2^n) - 1, computed in unsigned.
-  uint64_t m = static_cast<uint64_t>(-(x + 1));  // = -x - 1 >= 0, no overflow at INT64_MIN
+  const uint64_t m = static_cast<uint64_t>(-(x + 1));  // = -x - 1 >= 0, no overflow at INT64_MIN
   return -static_cast<int64_t>(m >> n) - 1;
+#endif
 }
 
 // floor(x / 2^n + 1/2): round half up, 1 <= n <= 62. Saturation is the caller's concern.
