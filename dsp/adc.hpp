@@ -87,8 +87,8 @@ std::vector<double> adc_random_dnl(double rms_lsb, uint64_t seed);
 std::vector<double> adc_dnl_of(const std::vector<int32_t>& transitions_q27);
 std::vector<double> adc_inl_of(const std::vector<int32_t>& transitions_q27);
 
-// A preset matching the datasheet's accuracy envelope (Features of §26 and Table 26 ADC
-// characteristics; see docs/dsp/adc.md for the figures and their source): offset +0.75 LSB,
+// A preset matching the datasheet's accuracy envelope (§26.1 Features: +-2 LSB absolute
+// accuracy, 0.5-1 LSB INL; see docs/dsp/adc.md for the sources): offset +0.75 LSB,
 // gain error +0.5 LSB at full scale, INL bow -0.5 LSB, random DNL rms 0.08 LSB (|DNL| max about
 // 0.25 LSB), noise 0.5 LSB (an assumption: the datasheet gives no noise figure). Every level
 // stays within 2 LSB of the ideal one (tested).

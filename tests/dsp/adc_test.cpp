@@ -417,6 +417,30 @@ TEST(AdcTest, TableCodesIdenticalToDoubleTwin) {
     ASSERT_EQ(adc.convert(t), ref.convert_q27(t));
     ASSERT_EQ(adc.convert(t - 1), ref.convert_q27(t - 1));
   }
+  // With offset and gain on top, the block's levels are ceilings of (T / (1 + g) - o) and the twin
+  // computes (V + o)(1 + g): identical except where (V + o)(1 + g) lies within 1e-6 Q27 units of a
+  // level (double rounding of the product, about 1e-16 relative, may fall either side).
+  p.offset_lsb = 0.61;
+  p.gain_error = -0.0037;
+  Adc adc2(p);
+  AdcRef ref2(p);
+  const double lsb_v = 5.0 / 1024.0;
+  uint64_t compared = 0, excluded = 0;
+  for (int32_t v = q27_from_volts(-0.1); v < q27_from_volts(5.1); v += 1009) {
+    const double x = (volts_from_q27(v) + 0.61 * lsb_v) * (1.0 - 0.0037) * kOneVolt;
+    const auto it = std::lower_bound(p.transitions_q27.begin(), p.transitions_q27.end(),
+                                     static_cast<int32_t>(std::floor(x)));
+    const bool near = (it != p.transitions_q27.end() && std::fabs(*it - x) < 1e-6) ||
+                      (it != p.transitions_q27.begin() && std::fabs(*(it - 1) - x) < 1e-6);
+    if (near) {
+      ++excluded;
+      continue;
+    }
+    ++compared;
+    ASSERT_EQ(adc2.convert(v), ref2.convert_q27(v)) << v;
+  }
+  EXPECT_GT(compared, 600000u);
+  EXPECT_LT(excluded, 10u);
 }
 
 TEST(AdcTest, NoiseStatisticsMatchTwinAndTheory) {
@@ -457,7 +481,13 @@ TEST(AdcTest, NoiseStatisticsMatchTwinAndTheory) {
 // ------------------------------------------------------------------------------------------
 
 TEST(AdcTest, NoisyConversionsAreDeterministicAndResettable) {
-  const AdcParams p = adc_datasheet_typical(3);
+  // Offset, gain and noise without a libm-built table (the preset's INL bow uses std::sin), so
+  // the pinned value depends on integer and IEEE +-*/ arithmetic only.
+  AdcParams p;
+  p.offset_lsb = 0.3;
+  p.gain_error = 0.001;
+  p.noise_lsb = 0.5;
+  p.seed = 3;
   Adc a(p), b(p);
   Digest da, db;
   for (int32_t i = 0; i < 20000; ++i) {
@@ -469,7 +499,7 @@ TEST(AdcTest, NoisyConversionsAreDeterministicAndResettable) {
   b.digest(db);
   EXPECT_EQ(da.value(), db.value());
   EXPECT_EQ(da.value(),
-            0xE801431A01945353ull);  // pinned: any change of the arithmetic changes this value
+            0x1502B58966D3E82Full);  // pinned: any change of the arithmetic changes this value
   a.reset();
   Digest dr;
   for (int32_t i = 0; i < 20000; ++i) dr.u32(a.convert(i * 33554));
@@ -496,6 +526,7 @@ TEST(AdcTest, BadParametersThrowNamingTheParameter) {
   ExpectThrowsNaming(with([](AdcParams& p) { p.vref_v = -5.0; }), "adc.vref_v");
   ExpectThrowsNaming(with([](AdcParams& p) { p.vref_v = std::nan(""); }), "adc.vref_v");
   ExpectThrowsNaming(with([](AdcParams& p) { p.noise_lsb = -0.1; }), "adc.noise_lsb");
+  ExpectThrowsNaming(with([](AdcParams& p) { p.noise_lsb = 9.0; }), "adc.noise_lsb");
   ExpectThrowsNaming(with([](AdcParams& p) { p.offset_lsb = 100; }), "adc.offset_lsb");
   ExpectThrowsNaming(with([](AdcParams& p) { p.gain_error = 0.6; }), "adc.gain_error");
   ExpectThrowsNaming(with([](AdcParams& p) { p.transitions_q27.assign(10, 0); }),
