@@ -16,7 +16,8 @@ hc::SynthesisPoint bench_point() {
   return pt;
 }
 
-// args: noise on/off, all three disturbers on/off (off = flicker only, the default).
+// args: noise on/off, all three disturbers on/off (off = flicker only, the default), LEDs
+// area-sampled.
 void BM_Synthesis(benchmark::State& state) {
   hc::SynthesisParams p;
   p.noise.enabled = state.range(0) != 0;
@@ -24,6 +25,7 @@ void BM_Synthesis(benchmark::State& state) {
     p.ballast = hc::BallastParams::fluorescent();
     p.pwm = hc::PwmParams::led_lamp();
   }
+  p.led[0].area_sampled = p.led[1].area_sampled = state.range(2) != 0;
   hc::Synthesis s(p);
   hc::SynthesisPoint pt = bench_point();
   int32_t out[hc::kSamplesPerEnvelope][hc::kNumPhotodiodes];
@@ -38,10 +40,11 @@ void BM_Synthesis(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * hc::kSamplesPerEnvelope);
 }
 BENCHMARK(BM_Synthesis)
-    ->ArgNames({"noise", "all_disturbers"})
-    ->Args({0, 0})
-    ->Args({1, 0})
-    ->Args({1, 1});
+    ->ArgNames({"noise", "all_disturbers", "area"})
+    ->Args({0, 0, 0})
+    ->Args({1, 0, 0})
+    ->Args({1, 1, 0})
+    ->Args({1, 1, 1});
 
 void BM_SynthesisRef(benchmark::State& state) {
   hc::SynthesisParams p;

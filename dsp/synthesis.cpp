@@ -22,6 +22,16 @@ void check_freq(const std::string& name, uint64_t f_mhz) {
   if (f_mhz == 0 || f_mhz >= kNyquistMhz)
     bad(name, "in (0, " + std::to_string(kNyquistMhz) + ") mHz (below Nyquist kFs/2)",
         std::to_string(f_mhz));
+  if (nco::freq_word(f_mhz, kFs) == 0)
+    bad(name, "high enough for a non-zero frequency word (>= 1 mHz at 400 kHz)",
+        std::to_string(f_mhz));
+}
+
+// Length of [a, b) ∩ [lo, hi).
+uint64_t overlap(uint64_t a, uint64_t b, uint64_t lo, uint64_t hi) {
+  const uint64_t s = a > lo ? a : lo;
+  const uint64_t e = b < hi ? b : hi;
+  return e > s ? e - s : 0;
 }
 
 void check_depth(const std::string& name, int32_t d) {
@@ -46,6 +56,18 @@ int64_t floor_div(int64_t a, int64_t b) {
 }
 
 }  // namespace
+
+int64_t led_area_fraction_q30(uint32_t phase, uint32_t w, uint32_t thr) {
+  // Unrolled coordinates: the interval [a, a + w) with a < 2^32 meets the on-set
+  // [0, thr) u [2^32, 2^32 + thr) (w < 2^31, so at most one wrap).
+  const uint64_t a = static_cast<uint32_t>(phase - (w >> 1));
+  const uint64_t b = a + w;
+  const uint64_t m = uint64_t{1} << 32;
+  const uint64_t ov = overlap(a, b, 0, thr) + overlap(a, b, m, m + thr);
+  if (ov == 0) return 0;
+  if (ov >= w) return int64_t{1} << 30;
+  return static_cast<int64_t>(((ov << 30) + (w >> 1)) / w);
+}
 
 void validate(const SynthesisParams& p) {
   for (int k = 0; k < kNumCarriers; ++k) {
@@ -208,8 +230,19 @@ void Synthesis::push(const SynthesisPoint& pt) {
 void Synthesis::process(int32_t i_pd[kNumPhotodiodes]) {
   if (!have_end_)
     throw std::logic_error("synthesis: process() before the segment's end point was pushed");
-  const bool on0 = led_[0].step() < c_.led_threshold[0];
-  const bool on1 = led_[1].step() < c_.led_threshold[1];
+  // LED gates: naive (on/off at the sample instant) or the area-sampled on-fraction in Q30.
+  bool on[kNumCarriers];
+  int64_t frac_q30[kNumCarriers];
+  for (int k = 0; k < kNumCarriers; ++k) {
+    const uint32_t ph = led_[k].step();
+    if (p_.led[k].area_sampled) {
+      frac_q30[k] = led_area_fraction_q30(ph, c_.led_word[k], c_.led_threshold[k]);
+      on[k] = frac_q30[k] >= (int64_t{1} << 29);
+    } else {
+      on[k] = ph < c_.led_threshold[k];
+      frac_q30[k] = on[k] ? int64_t{1} << 30 : 0;
+    }
+  }
 
   int64_t mod_q30 = 0;
   if (p_.flicker.depth_q15 != 0) {
@@ -224,11 +257,16 @@ void Synthesis::process(int32_t i_pd[kNumPhotodiodes]) {
   if (p_.pwm.depth_q15 != 0)
     mod_q30 += pwm_.step() < c_.pwm_threshold ? c_.pwm_on_q30 : c_.pwm_off_q30;
 
-  const unsigned mask = (on0 ? 1u : 0u) | (on1 ? 2u : 0u);
+  const unsigned mask = (on[0] ? 1u : 0u) | (on[1] ? 2u : 0u);
   for (int pd = 0; pd < kNumPhotodiodes; ++pd) {
     int64_t i = p_.dark_pa;
-    if (on0) i += env_[pd][0].base + env_[pd][0].q;
-    if (on1) i += env_[pd][1].base + env_[pd][1].q;
+    for (int k = 0; k < kNumCarriers; ++k) {
+      const int64_t e = env_[pd][k].base + env_[pd][k].q;
+      if (frac_q30[k] == (int64_t{1} << 30))
+        i += e;
+      else if (frac_q30[k] != 0)
+        i += fx::shr_round(e * frac_q30[k], 30);  // e < 2^29: product < 2^59
+    }
     const int64_t a = amb_[pd].base + amb_[pd].q;
     i += a + fx::shr_round(a * mod_q30, 30);
     if (p_.noise.enabled) i += rng_[pd].gauss_scaled(sigma_q16_[pd][mask]);

@@ -21,6 +21,10 @@
 // * LED carriers: hc::nco::Nco with w = freq_word(f_mHz, kFs); the LED is on while the 32-bit
 //   phase is < duty_threshold (0x80000000 = 50 %), so its fundamental is in phase with
 //   sin_q15(phase). Naive square (not band-limited): see docs/dsp/synthesis.md for the aliases.
+//   With area_sampled the LED term is shr_round(env * f_q30, 30), f_q30 = the on-fraction of the
+//   phase interval [phase - floor(w/2), phase - floor(w/2) + w), rounded to Q30 by one uint64
+//   division ((overlap << 30) + w/2) / w on edge samples only (overlap < 2^31, shifted < 2^61);
+//   the LED counts as on for the noise sigma when f >= 1/2.
 // * Ambient modulation m(n), Q30 in int64 (1.0 = 2^30):
 //     flicker  = shr_round(depth_q15 * sum_h a_h_q15 * sin_q15(h * phase), 15)
 //                (each product Q30, sum of <= 8 terms < 2^34, times depth < 2^49);
@@ -65,6 +69,11 @@ struct LedParams {
   uint64_t freq_mhz = 11000000;           // carrier frequency, millihertz; 0 < f < kFs / 2
   uint32_t duty_threshold = 0x80000000u;  // on while phase < threshold (2^31 = 50 %); > 0
   uint32_t phase0 = 0;                    // phase of sample 0 (full turn = 2^32)
+  // false: naive square, the LED's state at the sample instant (all harmonics alias).
+  // true: area-sampled, the on-fraction of the sample interval centred on the instant (a
+  // one-sample box filter: aliases landing near a carrier drop by ~40 dB, fundamental -0.01 dB
+  // at 11 kHz). See docs/dsp/synthesis.md.
+  bool area_sampled = false;
 };
 
 // Mains flicker of the ambient light at twice the mains frequency, with harmonics.
@@ -124,7 +133,8 @@ struct NoiseParams {
 };
 
 struct SynthesisParams {
-  LedParams led[kNumCarriers] = {{11000000, 0x80000000u, 0}, {17000000, 0x80000000u, 0}};
+  LedParams led[kNumCarriers] = {{11000000, 0x80000000u, 0, false},
+                                 {17000000, 0x80000000u, 0, false}};
   int32_t dark_pa = 2000;  // BPV22F dark current, 2 nA
   FlickerParams flicker;
   BallastParams ballast;
@@ -216,6 +226,10 @@ class Synthesis {
   Interp amb_[kNumPhotodiodes];
   int64_t sigma_q16_[kNumPhotodiodes][4];
 };
+
+// On-fraction (Q30, 2^30 = 1) of the phase interval of one sample centred on `phase`, for an LED
+// with word w that is on while phase < thr (the area-sampled square).
+int64_t led_area_fraction_q30(uint32_t phase, uint32_t w, uint32_t thr);
 
 // Throws std::invalid_argument naming the first bad parameter ("synthesis.led[0].freq_mhz ...").
 void validate(const SynthesisParams& p);

@@ -1,5 +1,6 @@
 #include "dsp/synthesis_ref.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -61,8 +62,21 @@ void SynthesisRef::push(const SynthesisPoint& pt) {
 void SynthesisRef::process(double i_pd[kNumPhotodiodes]) {
   if (!have_end_)
     throw std::logic_error("synthesis_ref: process() before the segment's end point was pushed");
-  const bool on0 = advance(led_ph_[0], led_inc_[0]) < led_thr_[0];
-  const bool on1 = advance(led_ph_[1], led_inc_[1]) < led_thr_[1];
+  double gate[kNumCarriers];
+  for (int k = 0; k < kNumCarriers; ++k) {
+    const double ph = advance(led_ph_[k], led_inc_[k]);
+    if (p_.led[k].area_sampled) {
+      // On-fraction of [ph - w/2, ph + w/2) (w/2 floored in 2^-32 units, as the model does).
+      double a = ph - std::floor(led_inc_[k] * kTwoP32 / 2) / kTwoP32;
+      if (a < 0) a += 1.0;
+      const double b = a + led_inc_[k];
+      const double ov = std::max(0.0, std::min(b, led_thr_[k]) - a) +
+                        std::max(0.0, std::min(b, 1.0 + led_thr_[k]) - std::max(a, 1.0));
+      gate[k] = ov / led_inc_[k];
+    } else {
+      gate[k] = ph < led_thr_[k] ? 1.0 : 0.0;
+    }
+  }
   double mod = 0;
   if (p_.flicker.depth_q15 != 0) {
     const double ph = advance(flicker_ph_, flicker_inc_);
@@ -81,10 +95,8 @@ void SynthesisRef::process(double i_pd[kNumPhotodiodes]) {
   const double t = double(m_) / kSamplesPerEnvelope;
   for (int pd = 0; pd < kNumPhotodiodes; ++pd) {
     double i = p_.dark_pa;
-    for (int k = 0; k < kNumCarriers; ++k) {
-      if (k == 0 ? !on0 : !on1) continue;
-      i += start_.env[pd][k] + (double(end_.env[pd][k]) - start_.env[pd][k]) * t;
-    }
+    for (int k = 0; k < kNumCarriers; ++k)
+      i += gate[k] * (start_.env[pd][k] + (double(end_.env[pd][k]) - start_.env[pd][k]) * t);
     const double a = start_.ambient[pd] + (double(end_.ambient[pd]) - start_.ambient[pd]) * t;
     i_pd[pd] = i + a * (1.0 + mod);
   }

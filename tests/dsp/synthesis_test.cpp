@@ -239,6 +239,80 @@ TEST(SynthesisTest, NaiveSquareAliasesOfOneCarrierLandOnTheOther) {
   EXPECT_NEAR(db_17_on_11, -40.1, 0.3);
 }
 
+namespace {
+
+// Cross-carrier alias levels (dBc) of 11 -> 17 kHz and 17 -> 11 kHz, photodiodes 0 and 1.
+void cross_levels(const SynthesisParams& p, double* db_11_on_17, double* db_17_on_11,
+                  double* fund11 = nullptr) {
+  Synthesis s(p);
+  SynthesisPoint pt{};
+  pt.env[0][0] = 1000000;
+  pt.env[1][1] = 1000000;
+  std::vector<int32_t> x0(4000), x1(4000);
+  int32_t i[3];
+  for (size_t n = 0; n < x0.size(); ++n) {
+    while (s.needs_point()) s.push(pt);
+    s.process(i);
+    x0[n] = i[0];
+    x1[n] = i[1];
+  }
+  *db_11_on_17 = 20 * std::log10(tone_amplitude(x0, 17000) / tone_amplitude(x0, 11000));
+  *db_17_on_11 = 20 * std::log10(tone_amplitude(x1, 11000) / tone_amplitude(x1, 17000));
+  if (fund11) *fund11 = tone_amplitude(x0, 11000);
+}
+
+}  // namespace
+
+TEST(SynthesisTest, AreaSampledSquareDropsCrossCarrierAliasesBelowMinus70dBc) {
+  SynthesisParams p = quiet();
+  for (int k = 0; k < 2; ++k) {
+    p.led[k].phase0 = 0x10000000u;
+    p.led[k].area_sampled = true;
+  }
+  double a, b, fund;
+  cross_levels(p, &a, &b, &fund);
+  std::printf("[ figure   ] area-sampled crosstalk: 11->17 kHz %.1f dBc, 17->11 kHz %.1f dBc\n", a,
+              b);
+  // The one-sample box filter has zeros at multiples of fs, where the aliases come from:
+  // |sinc| ~ 0.04 / k there, ~40 dB below the naive -41 dBc.
+  EXPECT_LT(a, -70.0);
+  EXPECT_LT(b, -70.0);
+  // Fundamental: (2/pi) I times the box filter's sinc(f/fs) (-0.011 dB at 11 kHz); the residual
+  // aliases onto 11 kHz are below -80 dBc: 0.01 % allowed.
+  const double x = M_PI * 11000.0 / kFs;
+  const double want = 2.0 / M_PI * 1e6 * std::sin(x) / x;
+  EXPECT_NEAR(fund, want, 1e-4 * want);
+}
+
+TEST(SynthesisTest, AreaSampledOnFractionsIntegrateToTheDuty) {
+  SynthesisParams p = quiet();
+  p.led[0].area_sampled = true;
+  p.led[0].duty_threshold = 1288490189u;  // 30 %
+  Synthesis s(p);
+  SynthesisPoint pt{};
+  pt.env[0][0] = 1000000;
+  int64_t sum = 0;
+  int32_t i[3];
+  for (uint32_t n = 0; n < kFs; ++n) {
+    while (s.needs_point()) s.push(pt);
+    s.process(i);
+    ASSERT_GE(i[0], 0);
+    ASSERT_LE(i[0], 1000000);
+    sum += i[0];
+  }
+  // The sample intervals tile the phase circle: 1 s spans 11000 turns (+ 0.0012 sample), each
+  // contributing thr / w samples of full current. Rounding: 0.5 pA per edge sample (22000 of
+  // them) = 0.011 sample: 0.02 sample allowed.
+  const double want = 11000.0 * 1288490189.0 / s.coeffs().led_word[0];
+  EXPECT_NEAR(double(sum) / 1e6, want, 0.02);
+  // Spot values: a sample entirely inside the on or off part is 1 or 0; an edge sample in between.
+  EXPECT_EQ(hc::led_area_fraction_q30(0x10000000u, 0x01000000u, 0x80000000u), 1 << 30);
+  EXPECT_EQ(hc::led_area_fraction_q30(0x90000000u, 0x01000000u, 0x80000000u), 0);
+  EXPECT_EQ(hc::led_area_fraction_q30(0x80000000u, 0x01000000u, 0x80000000u), 1 << 29);
+  EXPECT_EQ(hc::led_area_fraction_q30(0x00000000u, 0x01000000u, 0x80000000u), 1 << 29);  // wrap
+  EXPECT_EQ(hc::led_area_fraction_q30(0x80400000u, 0x01000000u, 0x80000000u), 1 << 28);
+}
+
 TEST(SynthesisTest, FlickerAt100HzHasItsHarmonicsAtTheStatedLevels) {
   SynthesisParams p = quiet();
   p.flicker = hc::FlickerParams::incandescent();  // 10 %, harmonics 1, 0.1, 0.03
@@ -479,13 +553,15 @@ TEST(SynthesisTest, AgreesWithDoubleTwinWithinStatedBoundNoiseOff) {
   p.pwm.duty_threshold = 0x60000000u;
   p.led[0].phase0 = 0x40000000u;
   p.led[1].duty_threshold = 0x70000000u;
+  p.led[1].area_sampled = true;
   Synthesis s(p);
   SynthesisRef r(p);
   // Bound: interpolation half-up roundings (0.5 pA per LED stream, 0.5 pA x (1 + m) <= 1 pA for
-  // the ambient), the Q30 product rounding (0.5 pA) and the sine table (<= 2.2 LSB of 32768 on
-  // the flicker and ballast terms: amb_max * 0.213 * 2.2 / 32768).
+  // the ambient), the Q30 product roundings (0.5 pA ambient, 0.5 pA + 2^-31 env for the
+  // area-sampled LED) and the sine table (<= 2.2 LSB of 32768 on the flicker and ballast terms:
+  // amb_max * 0.213 * 2.2 / 32768).
   const double amb_max = 5e6;
-  const double bound = 0.5 + 0.5 + 1.0 + 0.5 + amb_max * 0.213 * 2.2 / 32768.0;
+  const double bound = 0.5 + 0.5 + 1.0 + 0.5 + 0.5 + 0.001 + amb_max * 0.213 * 2.2 / 32768.0;
   double worst = 0;
   int32_t iq[3];
   double ir[3];
@@ -511,6 +587,39 @@ TEST(SynthesisTest, AgreesWithDoubleTwinWithinStatedBoundNoiseOff) {
               bound);
   EXPECT_LE(worst, bound);
   EXPECT_GT(worst, 0.0);  // the twin is an independent computation, not a copy
+}
+
+TEST(SynthesisTest, AreaSampledLedsAgreeWithTwinWithin2pA) {
+  SynthesisParams p = quiet();
+  p.led[0].area_sampled = true;
+  p.led[1].area_sampled = true;
+  p.led[0].phase0 = 0x0ABCDEF0u;
+  p.led[1].duty_threshold = 0x30000000u;
+  Synthesis s(p);
+  SynthesisRef r(p);
+  // Per LED: interpolation rounding 0.5 pA, Q30 product rounding 0.5 pA, Q30 fraction rounding
+  // 2^-31 x 500 nA: 2.001 pA for two LEDs.
+  double worst = 0;
+  int32_t iq[3];
+  double ir[3];
+  int j = 0;
+  for (int n = 0; n < 40000; ++n) {
+    while (s.needs_point()) {
+      SynthesisPoint pt{};
+      for (int pd = 0; pd < 3; ++pd) {
+        pt.env[pd][0] = 500000 - 3331 * ((j * (pd + 2)) % 83);
+        pt.env[pd][1] = 20000 + 777 * ((j * (pd + 5)) % 61);
+      }
+      s.push(pt);
+      r.push(pt);
+      ++j;
+    }
+    s.process(iq);
+    r.process(ir);
+    for (int pd = 0; pd < 3; ++pd) worst = std::max(worst, std::fabs(iq[pd] - ir[pd]));
+  }
+  EXPECT_LE(worst, 2.001);
+  EXPECT_GT(worst, 0.0);
 }
 
 namespace {
