@@ -444,6 +444,32 @@ TEST(PllTest, SameInputGivesSameDigest) {
   EXPECT_EQ(fresh1.value(), fresh2.value());
 }
 
+// A run whose input is built from integers only (NCO sine, xoshiro noise), so that the expected
+// digests below hold on every compiler, optimisation level and architecture: a change here means
+// the bit-exact behaviour changed (regenerate the vector sets).
+TEST(PllTest, IntegerInputRunDigestIsPinned) {
+  Pll pll(params_for(17000));
+  hc::nco::Nco in(hc::nco::freq_word(17170000, kFs), 0x12345678u);
+  hc::prng::Xoshiro256ss rng(77, 2);
+  hc::Digest out;
+  bool locked = false;
+  for (int n = 0; n < samples(0.05); ++n) {
+    // 409 * 32767 LSB = 0.1 V in Q27; noise 8 * 37837 LSB = 2.3 mV rms.
+    const int32_t x = hc::nco::sin_q15(in.step()) * 409 + rng.gauss_raw() * 8;
+    const PllOut o = pll.process(x);
+    out.u32(o.phase);
+    out.u32(o.freq_word);
+    out.i32(o.pd);
+    out.i32(o.lock_metric);
+    locked = o.locked;
+  }
+  hc::Digest st;
+  pll.digest(st);
+  EXPECT_TRUE(locked);
+  EXPECT_EQ(out.value(), 15168081796614487641ull) << std::hex << out.value();
+  EXPECT_EQ(st.value(), 17364300339266925121ull) << std::hex << st.value();
+}
+
 // Coefficients of the default 11 kHz design, pinned (a vector set records them; a change is a
 // reviewable diff here).
 TEST(PllTest, DefaultCoefficientsArePinned) {
