@@ -205,10 +205,11 @@ TEST(TiaTest, PositiveCurrentGivesPositiveVoltageOfIRf) {
   for (int n = 0; n < 40; ++n) y.push_back(hc::volts_from_q27(tia.process(pa(1e-6))));
   EXPECT_GT(y[0], 0.05);
   EXPECT_LT(*std::max_element(y.begin(), y.end()), 0.1 * 1.096);
-  for (int n = 8; n < 40; ++n) {
+  for (size_t n = 8; n < y.size(); ++n) {
     // A sampled step x[n] = 1 for n >= 0 is, for a filter that matches the analog phase, a step
     // at t = -T/2 (its bandlimited interpolation crosses 1/2 there).
-    const double t = (n + 0.5) / kFs, wp = 1.0 / (100e3 * 10e-12), wc = 2 * kPi * 300.0;
+    const double t = (static_cast<double>(n) + 0.5) / kFs, wp = 1.0 / (100e3 * 10e-12),
+                 wc = 2 * kPi * 300.0;
     const double want = 0.1 * wp / (wp - wc) * (std::exp(-wc * t) - std::exp(-wp * t));
     EXPECT_NEAR(y[n], want, 1e-3 * want) << n;
   }
