@@ -25,8 +25,9 @@
 //   as state, as a real op-amp's would be. |acc| <= 2^62 + 2^28, so shr_round cannot overflow.
 // * Why DF-I (not state-space): coefficient quantisation at S = 29 moves the 5 kHz pole pair by
 //   < 1 mHz; the integer section agrees with its double twin to 127 dB SNR at f0 = 5 kHz (the
-//   residue is coefficient quantisation, 0.16 uV rms), 37 dB below the TIA's shot noise after the
-//   band-pass gain. Nothing is gained from a less sensitive structure.
+//   residue is coefficient quantisation, 0.16 uV rms), 16 dB below the quietest noise the
+//   band-pass ever sees (shot noise of the 2 nA dark current: ~1 uV rms at its 5 kHz output).
+//   Nothing is gained from a less sensitive structure.
 #ifndef HC_DSP_BIQUAD_HPP
 #define HC_DSP_BIQUAD_HPP
 
