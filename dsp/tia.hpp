@@ -15,7 +15,7 @@
 // numerator fitted to the analog response from 20 Hz to 45 kHz, exact DC gain; AC coupling
 // matched-pole high-pass k (1 - z^-1) / (1 - p z^-1), p = 1 - c, c = 1 - e^{-wc T}, k = 1 - c/2,
 // which is exactly 1 at Nyquist and has an exact zero at DC. Both match the analog prototype
-// within 0.01 dB / 0.02 deg at 100 Hz, 5, 11, 17 and 40 kHz.
+// within 0.005 dB / 0.04 deg (together) at 100 Hz, 5, 11, 17 and 40 kHz.
 //
 // Arithmetic contract
 // -------------------
