@@ -49,15 +49,15 @@ struct PllParams {
   // Nominal LED carrier (Hz); the NCO's centre frequency. Defaults of the setups: 5, 11, 17 kHz.
   double carrier_hz = 11000.0;
   // Natural frequency (Hz) and damping of the type-2 loop. 100 Hz / 0.707 locks from a +-1 %
-  // LED offset within a predicted 15 ms at 17 kHz (measured 5.6 ms, docs/dsp/pll.md) and keeps
-  // the phase ripple at 2f below 2 mrad rms.
+  // LED offset within a predicted 19.2 ms at 17 kHz (measured: worst 12.9 ms over all initial
+  // phases, typical 6.5 ms; docs/dsp/pll.md) and keeps the 2f phase ripple at or below 2 mrad rms.
   double fn_hz = 100.0;
   double zeta = 0.707;
   // Tuning range: the NCO is limited to carrier * (1 +- tuning_range), as the 4046 VCO's
   // fmin/fmax (R1, R2, C1). This is the hold-in (lock) range.
   double tuning_range = 0.05;
   // Ripple pole of the loop filter (Hz): attenuates the XOR output's 2f square (10..34 kHz) by
-  // 20..68x while costing 9 degrees of phase margin at the 155 Hz crossover.
+  // 10..34x while costing 9 degrees of phase margin (65.5 -> 56.6) at the 154 Hz crossover.
   double ripple_pole_hz = 1000.0;
   // Lock detector: first-order low-pass time constant (s) and hysteresis thresholds on its
   // output (1 = input always in phase with square_i, 0 = uncorrelated).
@@ -80,7 +80,7 @@ struct PllDesign {
   double ripple_a;     // ripple pole: 1 - exp(-2 pi fp / fs)
   double lock_b;       // lock filter: 1 - exp(-1 / (tau fs))
   double hold_in_hz;   // lock range: +- carrier * tuning_range
-  double lock_in_hz;   // single-beat lock-in range ~ pi zeta wn / (2 pi) (triangular PD)
+  double lock_in_hz;   // single-beat lock-in range ~ (pi/2) 2 zeta wn / (2 pi) (triangular PD)
   double noise_bw_hz;  // one-sided loop noise bandwidth B_L = wn (zeta + 1/(4 zeta)) / 2
 
   // Predicted time (s) from reset to the lock flag for an input offset of offset_hz: Gardner's
@@ -89,7 +89,7 @@ struct PllDesign {
   // point (initial phase error ~ pi): escape from hangup_rad to pi/2 at the rate of the loop
   // linearised there, lambda = wn (zeta + sqrt(zeta^2 + 1)): ln(pi / (2 hangup_rad)) / lambda.
   // A uniformly random initial phase starts within 0.01 rad of the unstable trajectory with
-  // probability 0.3 %.
+  // probability 0.3 %. A bound (the settling term is to 2 %), not an estimate.
   double predicted_lock_time_s(double offset_hz, double hangup_rad = 0.01) const;
   // Predicted time (s) for the lock flag to drop once the input is removed: the lock filter's
   // decay from 1 to the deassert threshold, tau ln(1 / deassert).

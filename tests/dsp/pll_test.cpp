@@ -498,15 +498,17 @@ TEST(PllTest, TwinAgreesWithBitExactLoop) {
       const double f = fc * (1 + offset);
       const double t_lock = pll.design().predicted_lock_time_s(std::fabs(offset) * fc);
       int lock_pll = -1, lock_ref = -1;
-      double max_diff = 0, max_pd = 0, max_metric = 0;
+      double max_diff = 0, max_diff_pull_in = 0, max_pd = 0, max_metric = 0;
       for (int n = 0; n < samples(t_lock) + samples(0.05); ++n) {
         const double x = s.next(f);
         const PllOut o = pll.process(hc::q27_from_volts(x));
         const hc::PllRefOut r = ref.process(hc::volts_from_q27(hc::q27_from_volts(x)));
         if (o.locked && lock_pll < 0) lock_pll = n;
         if (r.locked && lock_ref < 0) lock_ref = n;
+        const double diff = std::fabs(wrap_pi(nco_rad(o.phase) - kTwoPi * r.phase));
+        max_diff_pull_in = std::max(max_diff_pull_in, diff);
         if (n >= samples(t_lock)) {
-          max_diff = std::max(max_diff, std::fabs(wrap_pi(nco_rad(o.phase) - kTwoPi * r.phase)));
+          max_diff = std::max(max_diff, diff);
           max_pd = std::max(max_pd, std::fabs(o.pd / 32768.0 - r.pd));
           max_metric =
               std::max(max_metric, std::fabs(o.lock_metric / 1073741824.0 - r.lock_metric));
@@ -515,8 +517,12 @@ TEST(PllTest, TwinAgreesWithBitExactLoop) {
       EXPECT_LT(max_diff, 0.01) << fc << " " << offset;
       EXPECT_NEAR(lock_pll, lock_ref, samples(1e-4)) << fc << " " << offset;  // 0.1 ms
       EXPECT_LT(max_metric, 1e-3) << fc << " " << offset;  // 1e-3: decisions equal, Q30 rounding
-      std::printf("  [%g Hz, %+.0f %%] twin: max phase diff %.2e rad, max pd diff %.2e\n", fc,
-                  offset * 100, max_diff, max_pd);
+      // Also during pull-in, with cycle slips: the two loops take the same trajectory.
+      EXPECT_LT(max_diff_pull_in, 0.01) << fc << " " << offset;
+      std::printf(
+          "  [%g Hz, %+.0f %%] twin: max phase diff %.2e rad after lock, %.2e from reset, "
+          "max pd diff %.2e\n",
+          fc, offset * 100, max_diff, max_diff_pull_in, max_pd);
     }
   }
 }
