@@ -105,6 +105,10 @@ TEST(TiaTest, QuantisedResponseMatchesAnalogWithinTenthDbAndOneDegree) {
                 deg_err(hp, hp_ref));
     EXPECT_LT(std::fabs(db_err(h, ref)), 0.1) << f;
     EXPECT_LT(std::fabs(deg_err(h, ref)), 1.0) << f;
+    // The TIA section alone (gain and pole), Q27 LSB per pA -> V/A.
+    const auto lp = d::response(tia.coeffs().tia, f, kFs) * (1e12 / hc::kOneVolt);
+    EXPECT_LT(std::fabs(db_err(lp, d::tia_lp_analog(p, f))), 0.1) << f;
+    EXPECT_LT(std::fabs(deg_err(lp, d::tia_lp_analog(p, f))), 1.0) << f;
     EXPECT_LT(std::fabs(db_err(hp, hp_ref)), 0.1) << f;
     EXPECT_LT(std::fabs(deg_err(hp, hp_ref)), 1.0) << f;
     EXPECT_LT(std::fabs(db_err(h, ref)), 0.01) << f;  // the stated design residual
