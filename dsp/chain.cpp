@@ -12,6 +12,10 @@ ChainParams with_carriers(double f0, double f1) {
   p.synth.led[1].freq_mhz = static_cast<uint64_t>(f1 * 1000.0 + 0.5);
   // The two LEDs are driven by independent oscillators: start them at unrelated phases.
   p.synth.led[1].phase0 = 0x5A3C96E1u;
+  // Each sample carries the LED's on-fraction over the sample interval (a one-sample box
+  // filter): the naive sampled square aliases its high harmonics exactly onto the other carrier
+  // at -40 dBc for whole-kHz carriers (docs/dsp/synthesis.md), which the analog system does not.
+  for (auto& led : p.synth.led) led.area_sampled = true;
   return p;
 }
 
@@ -36,13 +40,19 @@ ChainParams ChainParams::robot() {
   return with_carriers(5000.0, 11000.0);
 }
 
-Chain::Chain(const ChainParams& p) : p_(p), synth_(p.synth), adc_(p.adc, p.schedule) {
-  for (int pd = 0; pd < kNumPhotodiodes; ++pd) tia_.emplace_back(p.tia);
+ChainParams resolved(const ChainParams& p) {
+  ChainParams r = p;
+  r.synth.noise.rf_ohm = p.tia.rf_ohm;  // one feedback resistor: the TIA's
+  return r;
+}
+
+Chain::Chain(const ChainParams& p) : p_(resolved(p)), synth_(p_.synth), adc_(p_.adc, p_.schedule) {
+  for (int pd = 0; pd < kNumPhotodiodes; ++pd) tia_.emplace_back(p_.tia);
   for (int c = 0; c < kNumCarriers; ++c) {
-    pll_.emplace_back(pll_for(p, c));
+    pll_.emplace_back(pll_for(p_, c));
     for (int pd = 0; pd < kNumPhotodiodes; ++pd) {
-      bp_.emplace_back(bandpass_for(p, c));
-      lockin_.emplace_back(p.lockin);
+      bp_.emplace_back(bandpass_for(p_, c));
+      lockin_.emplace_back(p_.lockin);
     }
   }
   reset();

@@ -81,6 +81,9 @@ struct ChainFrame {
 // Envelope point j (1 kHz) on demand.
 typedef std::function<SynthesisPoint(uint64_t j)> PointSource;
 
+// p with its derived fields filled in: the synthesis's thermal-noise Rf is the TIA's Rf.
+ChainParams resolved(const ChainParams& p);
+
 class Chain {
  public:
   explicit Chain(const ChainParams& p);

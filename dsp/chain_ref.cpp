@@ -5,17 +5,17 @@
 namespace hc {
 
 ChainRef::ChainRef(const ChainParams& p)
-    : p_(p), synth_(p.synth), adc_(p.adc), schedule_(p.schedule) {
-  for (int pd = 0; pd < kNumPhotodiodes; ++pd) tia_.emplace_back(p.tia);
+    : p_(resolved(p)), synth_(p_.synth), adc_(p_.adc), schedule_(p_.schedule) {
+  for (int pd = 0; pd < kNumPhotodiodes; ++pd) tia_.emplace_back(p_.tia);
   for (int c = 0; c < kNumCarriers; ++c) {
-    PllParams q = p.pll;
-    q.carrier_hz = p.nominal_hz[c];
+    PllParams q = p_.pll;
+    q.carrier_hz = p_.nominal_hz[c];
     pll_.emplace_back(q);
-    BandpassParams b = p.bandpass;
-    b.f0_hz = p.nominal_hz[c];
+    BandpassParams b = p_.bandpass;
+    b.f0_hz = p_.nominal_hz[c];
     for (int pd = 0; pd < kNumPhotodiodes; ++pd) {
       bp_.emplace_back(b);
-      lockin_.emplace_back(p.lockin);
+      lockin_.emplace_back(p_.lockin);
     }
   }
 }

@@ -127,14 +127,20 @@ int run_demo(const DemoOptions& o) {
   for (const Setup& s : setups()) {
     const uint64_t frames = static_cast<uint64_t>(std::lround(o.duration_s * 100.0));
     Chain chain(s.chain);
-    ChainRef twin(s.chain);
+    // The double twin synthesises no noise: compare it with a noise-free bit-exact chain.
+    ChainParams nf = s.chain;
+    nf.synth.noise.enabled = false;
+    nf.trace_decimation = 0;
+    Chain chain_nf(nf);
+    ChainRef twin(nf);
+    ChainFrame fnf;
     const PointSource src = [&s](uint64_t j) { return point_at(s, j); };
     ChainFrame f;
     ChainRefFrame rf;
     Summary sum;
     for (double& x : sum.lock_ms) x = -1;
     std::ostringstream conv_csv, frame_csv, trace_csv;
-    conv_csv << "sample,channel,code,v_uv,twin_code\n";
+    conv_csv << "sample,channel,code,v_uv,code_noise_free,twin_code_noise_free\n";
     frame_csv << "frame,t_s,locked0,locked1,f0_hz,f1_hz,s_phi_codes,s_psi_codes,s_phi_true,"
                  "s_psi_true\n";
     trace_csv << "t_ms,df0_hz,df1_hz,lock0,lock1,locked0,locked1\n";
@@ -145,6 +151,7 @@ int run_demo(const DemoOptions& o) {
       const auto a = std::chrono::steady_clock::now();
       chain.run_frame(src, f);
       run_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+      chain_nf.run_frame(src, fnf);
       twin.run_frame(src, rf);
       double acc[kNumChannels] = {};
       int cnt[kNumChannels] = {};
@@ -152,13 +159,15 @@ int run_demo(const DemoOptions& o) {
         const ChainConversion& c = f.conversions[i];
         const int tc = rf.conversions[i].code;
         conv_csv << (k * kSamplesPerFrame + c.sample) << ',' << c.channel << ',' << c.code << ','
-                 << std::lround(volts_from_q27(c.v_q27) * 1e6) << ',' << tc << '\n';
+                 << std::lround(volts_from_q27(c.v_q27) * 1e6) << ',' << fnf.conversions[i].code
+                 << ',' << tc << '\n';
         acc[c.channel] += c.code;
         ++cnt[c.channel];
-        if (f.locked[0] || f.locked[1]) {
+        if (fnf.locked[0] || fnf.locked[1]) {
+          const int nc = fnf.conversions[i].code;
           ++sum.conversions;
-          sum.identical += (c.code == tc);
-          sum.max_diff = std::max(sum.max_diff, std::abs(int(c.code) - tc));
+          sum.identical += (nc == tc);
+          sum.max_diff = std::max(sum.max_diff, std::abs(nc - tc));
         }
       }
       for (const PllTracePoint& t : f.trace) {
@@ -223,7 +232,8 @@ int run_demo(const DemoOptions& o) {
       for (int pd = 0; pd < 3; ++pd) std::printf(" %.1f", sum.mean_code[channel_of(c, pd)] / n);
     }
     std::printf(
-        "\n  bit-exact vs double twin: %zu of %zu codes identical (%.2f %%), max |diff| %d LSB\n",
+        "\n  bit-exact vs double twin (both noise-free): %zu of %zu codes identical (%.2f %%), max "
+        "|diff| %d LSB\n",
         sum.identical, sum.conversions,
         100.0 * double(sum.identical) / double(std::max<size_t>(sum.conversions, 1)), sum.max_diff);
     std::printf(
