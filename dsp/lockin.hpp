@@ -5,8 +5,9 @@
 // Arithmetic contract (Lockin::process, the only per-sample path)
 // ---------------------------------------------------------------
 // * Input v: int32 Q4.27 volts (1 V = 2^27), the band-passed photodiode signal.
-//   Reference: ref_square (+1/-1; any value < 0 counts as -1, anything else as +1) for the
-//   switching mixer, or ref_sin Q15 (amplitude 32767) for the multiplier; the other is ignored.
+//   Reference: ref_square (+1/-1; any value < 0 counts as -1, anything else as +1) and ref_sin
+//   Q15 (amplitude 32767) of the same phase: SquareSampled uses only ref_square, Sine only
+//   ref_sin, Square both (below).
 // * Mixer, int64, Q27:
 //   Square (default, switching mixer): the switch follows ref_square (+-1), except on the sample
 //   where the in-phase sine crosses zero: there the reference is the mean of the square over
@@ -39,8 +40,9 @@
 //   noise of the states ~1e-7 Q27 LSB).
 // * Output: o = round_half_up(y * gain) to Q27 (gain as mantissa / shift, same exact product),
 //   then clamped to [rail_lo, rail_hi] (Q27) in int64 and returned as int32.
-// * Ranges: |m| <= 2^31 * 32768 / 32767, so |v3|, |s1|, |s2| < 2^58 for any input sequence
-//   (the filter's impulse responses have l1 norms < 2); mul_s64_round needs |x| < 2^62.
+// * Ranges: |m| <= 2^31 * 32768 / 32767 (16 V); the states' gains from m are a few units
+//   (Butterworth: no resonance), so |v3|, |s1|, |s2| stay far below 2^58 (tested with
+//   full-scale squares at 0 .. 199 kHz and random +-16 V); mul_s64_round needs |x| < 2^62.
 // * No floating point, no libm, no allocation in process(). Coefficients: coeffs().
 #ifndef HC_DSP_LOCKIN_HPP
 #define HC_DSP_LOCKIN_HPP
