@@ -92,6 +92,39 @@ inline q15_t mul_q15(q15_t a, q15_t b) {
   return sat16(static_cast<int32_t>(shr_round(p, 15)));
 }
 
+// round_half_up(x * c / 2^n), exact, for |x| < 2^62, any int32 c, 1 <= n <= 62, provided the
+// result fits in int64. Where the compiler has a 128-bit integer (g++ and clang++ on 64-bit
+// hosts) it is one widening multiply; elsewhere (avr-g++, 32-bit hosts) the same value is built
+// from two 32 x 32 -> 64 partial products: x = hi 2^32 + lo with 0 <= lo < 2^32, so
+// x c = (hi c) 2^32 + lo c with |hi c| < 2^61 and |lo c| < 2^63. Both paths are checked against
+// each other in tests/dsp/fixed_test.cpp.
+inline int64_t mul64x32_shr_round_portable(int64_t x, int32_t c, unsigned n) {
+  const int64_t hi = shr_floor(x, 32);
+  const int64_t lo = static_cast<int64_t>(static_cast<uint64_t>(x) & 0xFFFFFFFFull);
+  const int64_t ph = hi * c;
+  const int64_t pl = lo * c;
+  if (n >= 33) {
+    // floor(pl / 2^32) and the rounding constant fold into the high product before the one
+    // final shift (the floor of a floor is exact).
+    return shr_floor(ph + shr_floor(pl, 32) + (static_cast<int64_t>(1) << (n - 33)), n - 32);
+  }
+  // n <= 32: the high product is an exact multiple of 2^n.
+  return ph * (static_cast<int64_t>(1) << (32 - n)) +
+         shr_floor(pl + (static_cast<int64_t>(1) << (n - 1)), n);
+}
+
+#if defined(__SIZEOF_INT128__)
+__extension__ typedef __int128 hc_int128_t;
+inline int64_t mul64x32_shr_round(int64_t x, int32_t c, unsigned n) {
+  const hc_int128_t p = static_cast<hc_int128_t>(x) * c + (static_cast<hc_int128_t>(1) << (n - 1));
+  return static_cast<int64_t>(p >> n);  // sign-extending shift: floor (g++, clang++)
+}
+#else
+inline int64_t mul64x32_shr_round(int64_t x, int32_t c, unsigned n) {
+  return mul64x32_shr_round_portable(x, c, n);
+}
+#endif
+
 // Saturating add/sub in int32.
 inline int32_t add_sat32(int32_t a, int32_t b) {
   return sat32(static_cast<int64_t>(a) + static_cast<int64_t>(b));

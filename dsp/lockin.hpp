@@ -35,14 +35,14 @@
 //   (1 - 2 r cos w) whose information sits in the last bits at fc / fs = 2.5e-4.
 //   Why this structure: the states move by small increments (a2 * v3 ~ 1e-3 of the input), and
 //   the DC gain is exactly 1 whatever the rounded coefficients (at rest v3 = 0 forces y = m).
-// * Every coefficient product int64 x int32 is exact (two 32 x 32 -> 64 partial products,
-//   mul_s64_round below) and rounded half up once, to Q51 (the 24 guard bits make the rounding
-//   noise of the states ~1e-7 Q27 LSB).
+// * Every coefficient product int64 x int32 is exact (fx::mul64x32_shr_round in dsp/fixed.hpp)
+//   and rounded half up once, to Q51 (the 24 guard bits make the rounding noise of the states
+//   ~1e-7 Q27 LSB).
 // * Output: o = round_half_up(y * gain) to Q27 (gain as mantissa / shift, same exact product),
 //   then clamped to [rail_lo, rail_hi] (Q27) in int64 and returned as int32.
 // * Ranges: |m| <= 2^31 * 32768 / 32767 (16 V); the states' gains from m are a few units
 //   (Butterworth: no resonance), so |v3|, |s1|, |s2| stay far below 2^58 (tested with
-//   full-scale squares at 0 .. 199 kHz and random +-16 V); mul_s64_round needs |x| < 2^62.
+//   full-scale squares at 0 .. 199 kHz and random +-16 V); fx::mul64x32_shr_round needs |x| < 2^62.
 // * No floating point, no libm, no allocation in process(). Coefficients: coeffs().
 #ifndef HC_DSP_LOCKIN_HPP
 #define HC_DSP_LOCKIN_HPP
@@ -99,23 +99,6 @@ struct LockinCoeffs {
 
 namespace lockin_detail {
 
-// round_half_up(x * c / 2^n) for |x| < 2^62, any int32 c, 1 <= n <= 62 and |x c / 2^n| < 2^62
-// (every use here: |c / 2^n| < 1, or the gain with n >= 35), exactly: x = hi 2^32 + lo
-// with 0 <= lo < 2^32, so x c = (hi c) 2^32 + lo c with both partial products in int64
-// (|hi c| < 2^61, |lo c| < 2^63). For n >= 33 the rounding constant and the low product's
-// floor(/2^32) fold into the high product before the one final shift (floor of a floor is
-// exact); for n <= 32 the high product is an exact multiple of 2^n.
-inline int64_t mul_s64_round(int64_t x, int32_t c, unsigned n) {
-  const int64_t hi = fx::shr_floor(x, 32);
-  const int64_t lo = static_cast<int64_t>(static_cast<uint64_t>(x) & 0xFFFFFFFFull);
-  const int64_t ph = hi * c;
-  const int64_t pl = lo * c;
-  if (n >= 33) {
-    return fx::shr_floor(ph + fx::shr_floor(pl, 32) + (int64_t{1} << (n - 33)), n - 32);
-  }
-  return ph * (int64_t{1} << (32 - n)) + fx::shr_floor(pl + (int64_t{1} << (n - 1)), n);
-}
-
 // floor(a / b) for b > 0 (C++ '/' truncates toward zero).
 inline int64_t floor_div(int64_t a, int64_t b) {
   const int64_t q = a / b;
@@ -164,15 +147,15 @@ class Lockin {
 
   // filter: mixer output (Q27, int64) -> low-pass -> gain -> rails, Q27 V.
   int32_t filter(int64_t m) {
-    using lockin_detail::mul_s64_round;
+    using fx::mul64x32_shr_round;
     const int64_t v3 = m * (int64_t{1} << kLockinGuardBits) - s2_;
-    const int64_t v1 = s1_ - mul_s64_round(s1_, c_.b1.mant, c_.b1.shift) +
-                       mul_s64_round(v3, c_.a2.mant, c_.a2.shift);
-    const int64_t v2 = s2_ + mul_s64_round(s1_, c_.a2.mant, c_.a2.shift) +
-                       mul_s64_round(v3, c_.a3.mant, c_.a3.shift);
+    const int64_t v1 = s1_ - mul64x32_shr_round(s1_, c_.b1.mant, c_.b1.shift) +
+                       mul64x32_shr_round(v3, c_.a2.mant, c_.a2.shift);
+    const int64_t v2 = s2_ + mul64x32_shr_round(s1_, c_.a2.mant, c_.a2.shift) +
+                       mul64x32_shr_round(v3, c_.a3.mant, c_.a3.shift);
     s1_ = 2 * v1 - s1_;
     s2_ = 2 * v2 - s2_;
-    const int64_t o = mul_s64_round(v2, c_.gain.mant, c_.gain.shift + kLockinGuardBits);
+    const int64_t o = mul64x32_shr_round(v2, c_.gain.mant, c_.gain.shift + kLockinGuardBits);
     return static_cast<int32_t>(fx::clamp64(o, c_.rail_lo_q27, c_.rail_hi_q27));
   }
 

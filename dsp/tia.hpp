@@ -55,16 +55,6 @@ struct TiaCoeffs {
   int32_t rail = 0;       // Q27
 };
 
-// floor(d * c / 2^n + 1/2) for 33 <= n <= 62, |d| < 2^62, exact: d is split into 32-bit halves so
-// that no partial product exceeds 2^63.
-inline int64_t mul64x32_shr_round(int64_t d, int32_t c, unsigned n) {
-  const int64_t dh = fx::shr_floor(d, 32);
-  const int64_t dl = static_cast<int64_t>(static_cast<uint64_t>(d) & 0xFFFFFFFFull);
-  const int64_t hi = dh * c;                     // |.| < 2^61
-  const int64_t lo = fx::shr_floor(dl * c, 32);  // dl * c in (-2^63, 2^63)
-  return fx::shr_floor(hi + lo + (int64_t{1} << (n - 33)), n - 32);
-}
-
 class Tia {
  public:
   static const unsigned kStateFracBits = 24;  // coupling state Q(27 + 24) = Q51
@@ -80,7 +70,7 @@ class Tia {
 
   int32_t process(int32_t i_pa) {
     const int32_t v = lp_.process(i_pa);  // TIA output, at its rails
-    u_ += mul64x32_shr_round(kv1_ - u_, c_.hp_c, c_.hp_shift);
+    u_ += fx::mul64x32_shr_round(kv1_ - u_, c_.hp_c, c_.hp_shift);
     kv1_ = static_cast<int64_t>(v) * (int64_t{1} << kStateFracBits) -
            fx::shr_round(fx::mul32x32(c_.hp_c, v), c_.hp_shift + 1 - kStateFracBits);
     const int64_t y = fx::shr_round(kv1_ - u_, kStateFracBits);

@@ -86,3 +86,45 @@ TEST(DigestTest, MatchesFnv1aReferenceValues) {
   for (char c : {'a', 'b', 'c', 'd'}) s.byte(static_cast<uint8_t>(c));
   EXPECT_EQ(w.value(), s.value());
 }
+
+TEST(FixedTest, Mul64x32ShrRoundIsExactAndBothPathsAgree) {
+  // Against exact 128-bit arithmetic, on edge values and a pseudo-random sweep.
+  __extension__ typedef __int128 i128;
+  auto want = [](int64_t x, int32_t c, unsigned n) {
+    const i128 p = static_cast<i128>(x) * c + (static_cast<i128>(1) << (n - 1));
+    i128 q = p / (static_cast<i128>(1) << n);
+    if (p % (static_cast<i128>(1) << n) != 0 && p < 0) --q;  // floor
+    return static_cast<int64_t>(q);
+  };
+  const int64_t xs[] = {0,
+                        1,
+                        -1,
+                        12345678901234,
+                        -12345678901234,
+                        (int64_t{1} << 62) - 1,
+                        -(int64_t{1} << 62) + 1,
+                        0x7FFFFFFF,
+                        -0x80000000LL,
+                        0x100000000LL};
+  const int32_t cs[] = {0, 1, -1, kInt32Max, kInt32Min, 1 << 30, 12345, -98765};
+  for (int64_t x : xs) {
+    for (int32_t c : cs) {
+      for (unsigned n = 31; n <= 62; ++n) {  // results fit int64 for n >= 31
+        ASSERT_EQ(mul64x32_shr_round(x, c, n), want(x, c, n)) << x << " " << c << " " << n;
+        ASSERT_EQ(mul64x32_shr_round_portable(x, c, n), want(x, c, n)) << x << " " << c << " " << n;
+      }
+    }
+  }
+  uint64_t s = 88172645463325252ull;
+  for (int i = 0; i < 200000; ++i) {
+    s ^= s << 13;
+    s ^= s >> 7;
+    s ^= s << 17;
+    const int64_t x = static_cast<int64_t>(s) >> 2;  // |x| < 2^62
+    const int32_t c = static_cast<int32_t>(s >> 17);
+    const unsigned n = 1 + static_cast<unsigned>(s % 62);
+    if (n < 31) continue;
+    ASSERT_EQ(mul64x32_shr_round(x, c, n), want(x, c, n));
+    ASSERT_EQ(mul64x32_shr_round_portable(x, c, n), want(x, c, n));
+  }
+}

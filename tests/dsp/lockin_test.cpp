@@ -134,7 +134,7 @@ TEST(LockinTest, WideMultiplyIsTheExactlyRoundedProduct) {
     const i128 p = exact + (static_cast<i128>(1) << (n - 1));
     i128 q = p / (static_cast<i128>(1) << n);
     if (p % (static_cast<i128>(1) << n) != 0 && p < 0) --q;  // floor
-    ASSERT_EQ(hc::lockin_detail::mul_s64_round(x, c, n), static_cast<int64_t>(q))
+    ASSERT_EQ(hc::fx::mul64x32_shr_round(x, c, n), static_cast<int64_t>(q))
         << x << " * " << c << " >> " << n;
     ++checked;
   }
@@ -621,7 +621,7 @@ TEST(LockinTest, FullScaleInputsStayInsideTheStateRange) {
   // Worst cases for the int64 states: full-scale int32 inputs (+-16 V) as squares at several
   // frequencies (a square at the resonance-free Butterworth still drives both states hardest) and
   // as random +-full-scale, for every mixer. The contract bounds the states by 2^58
-  // (mul_s64_round needs < 2^62); the output must sit on a rail or between them.
+  // (mul64x32_shr_round needs < 2^62); the output must sit on a rail or between them.
   const int64_t bound = int64_t{1} << 58;
   for (MixerKind m : {MixerKind::Square, MixerKind::SquareSampled, MixerKind::Sine}) {
     for (double f : {0.0, 30.0, 100.0, 300.0, 11000.0, 199000.0}) {

@@ -139,7 +139,7 @@ TEST(TiaTest, Mul64x32ShiftRoundIsExact) {
   for (int64_t dd : ds) {
     for (int32_t cc : cs) {
       for (unsigned n : {33u, 38u, 50u, 62u}) {
-        ASSERT_EQ(hc::mul64x32_shr_round(dd, cc, n), want(dd, cc, n))
+        ASSERT_EQ(hc::fx::mul64x32_shr_round(dd, cc, n), want(dd, cc, n))
             << dd << " " << cc << " " << n;
       }
     }
@@ -152,7 +152,7 @@ TEST(TiaTest, Mul64x32ShiftRoundIsExact) {
     const int64_t dd = static_cast<int64_t>(x) >> 7;  // |d| < 2^56
     const int32_t cc = static_cast<int32_t>(x >> 32);
     const unsigned n = 33u + static_cast<unsigned>(x % 30u);
-    ASSERT_EQ(hc::mul64x32_shr_round(dd, cc, n), want(dd, cc, n)) << dd << " " << cc << " " << n;
+    ASSERT_EQ(hc::fx::mul64x32_shr_round(dd, cc, n), want(dd, cc, n)) << dd << " " << cc << " " << n;
   }
 }
 
