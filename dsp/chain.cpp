@@ -46,7 +46,8 @@ ChainParams resolved(const ChainParams& p) {
   return r;
 }
 
-Chain::Chain(const ChainParams& p) : p_(resolved(p)), synth_(p_.synth), adc_(p_.adc, p_.schedule) {
+Chain::Chain(const ChainParams& p)
+    : p_(resolved(p)), synth_(p_.synth), adc_(p_.adc, p_.schedule), buf_(new Buffers) {
   for (int pd = 0; pd < kNumPhotodiodes; ++pd) tia_.emplace_back(p_.tia);
   for (int c = 0; c < kNumCarriers; ++c) {
     pll_.emplace_back(pll_for(p_, c));
@@ -75,51 +76,116 @@ void Chain::reset() {
   }
 }
 
+// The frame is processed in blocks of one envelope segment: each block runs through one stage
+// at a time (synthesis, TIAs, band-passes, PLLs, lock-ins, ADC), on local copies of the stage's
+// blocks so that their state lives in registers, and the three photodiodes' (or two carriers')
+// identical blocks interleaved in one loop so that their independent recursions overlap in the
+// CPU. No stage feeds an earlier one, so the result is the same as sample-by-sample processing.
 void Chain::run_frame(const PointSource& src, ChainFrame& out) {
   out.index = frames_;
   out.conversions.clear();
   out.trace.clear();
-  int32_t i_pd[kNumPhotodiodes];
-  int32_t bp[kNumChannels];
-  int32_t v_out[kNumChannels];
+  Buffers& b = *buf_;
   const uint64_t frame_start = n_;
-  for (uint32_t s = 0; s < kSamplesPerFrame; ++s, ++n_) {
+  for (uint32_t blk = 0; blk < kSamplesPerFrame / kBlock; ++blk) {
+    const uint64_t n0 = n_;
     while (synth_.needs_point()) synth_.push(src(next_point_++));
-    synth_.process(i_pd);
-    for (int pd = 0; pd < kNumPhotodiodes; ++pd) {
-      const int32_t v = tia_[static_cast<size_t>(pd)].process(i_pd[pd]);
-      for (int c = 0; c < kNumCarriers; ++c) {
-        const int ch = channel_of(c, pd);
-        bp[ch] = bp_[static_cast<size_t>(ch)].process(v);
+    synth_.process_block(b.i_pd, kBlock);
+    {
+      Tia t0 = tia_[0], t1 = tia_[1], t2 = tia_[2];
+      for (uint32_t i = 0; i < kBlock; ++i) {
+        b.v[0][i] = t0.process(b.i_pd[i][0]);
+        b.v[1][i] = t1.process(b.i_pd[i][1]);
+        b.v[2][i] = t2.process(b.i_pd[i][2]);
       }
+      tia_[0] = t0;
+      tia_[1] = t1;
+      tia_[2] = t2;
     }
     for (int c = 0; c < kNumCarriers; ++c) {
-      const int b = channel_of(c, 0);
-      const int32_t sum = fx::sat32(static_cast<int64_t>(bp[b]) + bp[b + 1] + bp[b + 2]);
-      const PllOut o = pll_[static_cast<size_t>(c)].process(sum);
-      for (int pd = 0; pd < kNumPhotodiodes; ++pd) {
-        v_out[b + pd] =
-            lockin_[static_cast<size_t>(b + pd)].process(bp[b + pd], o.ref_i, o.ref_sin_q15);
+      const size_t ch0 = static_cast<size_t>(channel_of(c, 0));
+      Bandpass f0 = bp_[ch0], f1 = bp_[ch0 + 1], f2 = bp_[ch0 + 2];
+      for (uint32_t i = 0; i < kBlock; ++i) {
+        b.bp[ch0][i] = f0.process(b.v[0][i]);
+        b.bp[ch0 + 1][i] = f1.process(b.v[1][i]);
+        b.bp[ch0 + 2][i] = f2.process(b.v[2][i]);
       }
-      locked_[c] = o.locked;
-      word_[c] = o.freq_word;
-      metric_[c] = o.lock_metric;
+      bp_[ch0] = f0;
+      bp_[ch0 + 1] = f1;
+      bp_[ch0 + 2] = f2;
     }
-    const int ch = adc_.process(n_, v_out);
-    if (ch != kAdcIdle) {
-      out.conversions.push_back(
-          ChainConversion{static_cast<uint32_t>(n_ - frame_start), ch, adc_.code(ch), v_out[ch]});
+    // Trace points of this block.
+    const size_t trace0 = out.trace.size();
+    if (p_.trace_decimation != 0) {
+      for (uint32_t i = 0; i < kBlock; ++i) {
+        if ((n0 + i) % p_.trace_decimation == 0) {
+          PllTracePoint t{};
+          t.sample = n0 + i;
+          out.trace.push_back(t);
+        }
+      }
     }
-    if (p_.trace_decimation != 0 && n_ % p_.trace_decimation == 0) {
-      PllTracePoint t;
-      t.sample = n_;
+    {
+      static_assert(kNumCarriers == 2, "the PLL loop below interleaves two carriers");
+      Pll q0 = pll_[0], q1 = pll_[1];
+      PllOut o0{}, o1{};
+      size_t t = trace0;
+      for (uint32_t i = 0; i < kBlock; ++i) {
+        o0 = q0.process(fx::sat32(static_cast<int64_t>(b.bp[0][i]) + b.bp[1][i] + b.bp[2][i]));
+        o1 = q1.process(fx::sat32(static_cast<int64_t>(b.bp[3][i]) + b.bp[4][i] + b.bp[5][i]));
+        b.ref_i[0][i] = o0.ref_i;
+        b.ref_sin[0][i] = o0.ref_sin_q15;
+        b.ref_i[1][i] = o1.ref_i;
+        b.ref_sin[1][i] = o1.ref_sin_q15;
+        if (t < out.trace.size() && out.trace[t].sample == n0 + i) {
+          const PllOut* o[kNumCarriers] = {&o0, &o1};
+          for (int c = 0; c < kNumCarriers; ++c) {
+            out.trace[t].freq_word[c] = o[c]->freq_word;
+            out.trace[t].lock_metric[c] = o[c]->lock_metric;
+            out.trace[t].locked[c] = o[c]->locked;
+          }
+          ++t;
+        }
+      }
+      pll_[0] = q0;
+      pll_[1] = q1;
+      const PllOut* o[kNumCarriers] = {&o0, &o1};
       for (int c = 0; c < kNumCarriers; ++c) {
-        t.freq_word[c] = word_[c];
-        t.lock_metric[c] = metric_[c];
-        t.locked[c] = locked_[c];
+        locked_[c] = o[c]->locked;
+        word_[c] = o[c]->freq_word;
+        metric_[c] = o[c]->lock_metric;
       }
-      out.trace.push_back(t);
     }
+    // Lock-ins: the output stage runs only where the ADC samples (its sample-and-hold instants in
+    // this block, in time order); every other sample only updates the low-pass.
+    const uint32_t blk0 = static_cast<uint32_t>(n0 % kSamplesPerFrame);
+    for (int ch = 0; ch < kNumChannels; ++ch) {
+      const int c = ch / kNumPhotodiodes;
+      Lockin li = lockin_[static_cast<size_t>(ch)];
+      const int32_t* ref = b.ref_i[c];
+      const int16_t* rs = b.ref_sin[c];
+      uint32_t i = 0;
+      for (const AdcSampleInstant& s : adc_.schedule().frame()) {
+        if (s.channel != ch || s.sample < blk0 || s.sample >= blk0 + kBlock) continue;
+        for (const uint32_t end = s.sample - blk0; i < end; ++i)
+          li.update(b.bp[ch][i], ref[i], rs[i]);
+        b.v_out[ch][i] = li.process(b.bp[ch][i], ref[i], rs[i]);
+        ++i;
+      }
+      for (; i < kBlock; ++i) li.update(b.bp[ch][i], ref[i], rs[i]);
+      lockin_[static_cast<size_t>(ch)] = li;
+    }
+    // The ADC converts each sample-and-hold instant's lock-in output.
+    int32_t v_now[kNumChannels] = {};
+    for (const AdcSampleInstant& s : adc_.schedule().frame()) {
+      if (s.sample < blk0 || s.sample >= blk0 + kBlock) continue;
+      const uint32_t i = s.sample - blk0;
+      v_now[s.channel] = b.v_out[s.channel][i];
+      const int ch = adc_.process(n0 + i, v_now);
+      out.conversions.push_back(ChainConversion{static_cast<uint32_t>(n0 + i - frame_start), ch,
+                                                adc_.code(ch), v_now[ch]});
+    }
+    n_ += kBlock;
   }
   for (int c = 0; c < kNumCarriers; ++c) {
     out.locked[c] = locked_[c];

@@ -15,6 +15,7 @@
 #include <stdint.h>
 
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "dsp/adc.hpp"
@@ -95,6 +96,16 @@ class Chain {
   const AdcSchedule& schedule() const { return adc_.schedule(); }
 
  private:
+  static const uint32_t kBlock = kSamplesPerEnvelope;  // samples per processing block
+  struct Buffers {
+    int32_t i_pd[kBlock][kNumPhotodiodes];
+    int32_t v[kNumPhotodiodes][kBlock];
+    int32_t bp[kNumChannels][kBlock];
+    int32_t ref_i[kNumCarriers][kBlock];
+    int16_t ref_sin[kNumCarriers][kBlock];
+    int32_t v_out[kNumChannels][kBlock];
+  };
+
   ChainParams p_;
   Synthesis synth_;
   std::vector<Tia> tia_;        // [pd]
@@ -102,8 +113,9 @@ class Chain {
   std::vector<Pll> pll_;        // [carrier]
   std::vector<Lockin> lockin_;  // [carrier * 3 + pd]
   AdcSampler adc_;
-  uint64_t n_ = 0;           // samples since reset
-  uint64_t next_point_ = 0;  // next envelope point to push
+  std::unique_ptr<Buffers> buf_;  // scratch, not state
+  uint64_t n_ = 0;                // samples since reset
+  uint64_t next_point_ = 0;       // next envelope point to push
   uint64_t frames_ = 0;
   bool locked_[kNumCarriers] = {false, false};
   uint32_t word_[kNumCarriers] = {0, 0};

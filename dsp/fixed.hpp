@@ -116,8 +116,15 @@ inline int64_t mul64x32_shr_round_portable(int64_t x, int32_t c, unsigned n) {
 #if defined(__SIZEOF_INT128__)
 __extension__ typedef __int128 hc_int128_t;
 inline int64_t mul64x32_shr_round(int64_t x, int32_t c, unsigned n) {
-  const hc_int128_t p = static_cast<hc_int128_t>(x) * c + (static_cast<hc_int128_t>(1) << (n - 1));
-  return static_cast<int64_t>(p >> n);  // sign-extending shift: floor (g++, clang++)
+  const hc_int128_t p = static_cast<hc_int128_t>(x) * c;  // |p| < 2^93
+  // floor(p / 2^n + 1/2) = floor((floor(p / 2^(n-1)) + 1) / 2). For n >= 33 the first shift is
+  // split into a constant 32 (cheap on a 128-bit pair) and a 64-bit shift by n - 33; the shifts
+  // of signed values are sign-extending (floor) on g++ and clang++.
+  if (n >= 33) {
+    const int64_t t = static_cast<int64_t>(p >> 32);
+    return ((t >> (n - 33)) + 1) >> 1;
+  }
+  return static_cast<int64_t>(((p >> (n - 1)) + 1) >> 1);
 }
 #else
 inline int64_t mul64x32_shr_round(int64_t x, int32_t c, unsigned n) {

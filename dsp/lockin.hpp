@@ -123,6 +123,12 @@ class Lockin {
     return filter(mix(v_q27, ref_square, ref_sin_q15));
   }
 
+  // process() without the output stage: the same state update, for samples whose output nobody
+  // reads (the chain needs the output only at the ADC's sample-and-hold instants).
+  void update(int32_t v_q27, int32_t ref_square, int16_t ref_sin_q15) {
+    (void)lowpass(mix(v_q27, ref_square, ref_sin_q15));
+  }
+
   // The two halves of process(), public so that tests can see the mixer output.
   // mix: v x reference, Q27 V in int64 (updates the Square mixer's last-sine state).
   int64_t mix(int32_t v_q27, int32_t ref_square, int16_t ref_sin_q15) {
@@ -147,6 +153,13 @@ class Lockin {
 
   // filter: mixer output (Q27, int64) -> low-pass -> gain -> rails, Q27 V.
   int32_t filter(int64_t m) {
+    const int64_t v2 = lowpass(m);
+    const int64_t o = fx::mul64x32_shr_round(v2, c_.gain.mant, c_.gain.shift + kLockinGuardBits);
+    return static_cast<int32_t>(fx::clamp64(o, c_.rail_lo_q27, c_.rail_hi_q27));
+  }
+
+  // One step of the low-pass: updates the states, returns its output y (Q51 V).
+  int64_t lowpass(int64_t m) {
     using fx::mul64x32_shr_round;
     const int64_t v3 = m * (int64_t{1} << kLockinGuardBits) - s2_;
     const int64_t v1 = s1_ - mul64x32_shr_round(s1_, c_.b1.mant, c_.b1.shift) +
@@ -155,8 +168,7 @@ class Lockin {
                        mul64x32_shr_round(v3, c_.a3.mant, c_.a3.shift);
     s1_ = 2 * v1 - s1_;
     s2_ = 2 * v2 - s2_;
-    const int64_t o = mul64x32_shr_round(v2, c_.gain.mant, c_.gain.shift + kLockinGuardBits);
-    return static_cast<int32_t>(fx::clamp64(o, c_.rail_lo_q27, c_.rail_hi_q27));
+    return v2;
   }
 
   // The low-pass states, Q51 V (checkpoints and tests).

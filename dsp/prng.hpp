@@ -74,11 +74,15 @@ class Xoshiro256ss {
   // Approximately N(0, sigma^2) with sigma given in Q16 of the caller's unit, result in that
   // unit, rounded half up: round(gauss_raw * sigma_q16 / kGaussSigmaQ16). |sigma_q16| < 2^40.
   int64_t gauss_scaled(int64_t sigma_q16) {
-    // gauss_raw * sigma_q16 < 2^17 * 2^40 = 2^57: no overflow. Division rounds half away from 0
-    // via explicit handling of the sign (C++ '/' truncates toward zero on every compiler).
+    // gauss_raw * sigma_q16 < 2^17 * 2^40 = 2^57: no overflow. Rounds half away from zero:
+    // sign(num) * floor((|num| + K/2) / K), written without a data-dependent branch (the sign of
+    // a noise sample is a coin toss, which a branch predictor cannot learn).
     const int64_t num = static_cast<int64_t>(gauss_raw()) * sigma_q16;
-    const int64_t half = kGaussSigmaQ16 / 2;
-    return num >= 0 ? (num + half) / kGaussSigmaQ16 : -((-num + half) / kGaussSigmaQ16);
+    const int64_t neg = -static_cast<int64_t>(num < 0);  // 0 or -1 (all ones)
+    const uint64_t mag = static_cast<uint64_t>((num ^ neg) - neg);
+    const uint64_t half = static_cast<uint64_t>(kGaussSigmaQ16 / 2);
+    const int64_t q = static_cast<int64_t>((mag + half) / static_cast<uint64_t>(kGaussSigmaQ16));
+    return (q ^ neg) - neg;
   }
 
   // The state, for digests and checkpoints; set_state restores one (and tests the reference).
