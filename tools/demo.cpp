@@ -90,7 +90,8 @@ SynthesisPoint point_at(const Setup& s, uint64_t j) {
   SynthesisPoint pt{};
   for (int c = 0; c < kNumCarriers; ++c) {
     const auto i = sim::photocurrents(pose, s.led[c]);
-    for (int pd = 0; pd < kNumPhotodiodes; ++pd) pt.env[pd][c] = s.lit[c] ? to_pa(i[pd]) : 0;
+    for (int pd = 0; pd < kNumPhotodiodes; ++pd)
+      pt.env[pd][c] = s.lit[c] ? to_pa(i[static_cast<size_t>(pd)]) : 0;
   }
   for (int pd = 0; pd < kNumPhotodiodes; ++pd) pt.ambient[pd] = to_pa(s.ambient_a);
   return pt;

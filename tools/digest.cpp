@@ -32,7 +32,8 @@ std::string chain_digests(double duration_s) {
           pt.env[pd][c] = static_cast<int32_t>(60000 + 15000 * pd + 20000 * c +
                                                static_cast<int64_t>((j * 37) % 400) * 50);
         }
-        pt.ambient[pd] = static_cast<int32_t>(400000 + 100000 * pd + ((j / 100) % 2) * 200000);
+        pt.ambient[pd] = static_cast<int32_t>(400000 + 100000 * static_cast<uint64_t>(pd) +
+                                              ((j / 100) % 2) * 200000);
       }
       return pt;
     };

@@ -9,7 +9,7 @@ packages=(
   # libraries
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libeigen3-dev libfftw3-dev libserialport-dev
-  libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
+  libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libssl-dev
   # AVR firmware and the virtual board
   gcc-avr avr-libc avrdude simavr libsimavr-dev libsimavrparts1 libelf-dev
   # plots and the analog oracle

@@ -34,7 +34,7 @@ echo "== determinism: chain digests across compilers and optimisation levels"
 ref=""
 for preset in default debug clang clang-debug; do
   d=$("build/$preset/tools/hypercube" digest)
-  echo "  $preset: $d"
+  echo "$d" | sed "s/^/  $preset: /"
   if [ -z "$ref" ]; then ref="$d"; elif [ "$d" != "$ref" ]; then
     echo "determinism: build/$preset differs from build/default" >&2
     status=1

@@ -674,7 +674,7 @@ TEST(AdcScheduleTest, SamplerDigestIsDeterministic) {
   int32_t v[6];
   Digest da, db;
   for (uint64_t n = 0; n < 3 * kSamplesPerFrame; ++n) {
-    for (int c = 0; c < 6; ++c) v[c] = static_cast<int32_t>((n * 97 + 1000003u * c) % 671088640u);
+    for (int c = 0; c < 6; ++c) v[c] = static_cast<int32_t>((n * 97 + 1000003u * static_cast<uint32_t>(c)) % 671088640u);
     if (a.process(n, v) != kAdcIdle) da.u32(a.code(a.schedule().channel_at(n)));
     if (b.process(n, v) != kAdcIdle) db.u32(b.code(b.schedule().channel_at(n)));
   }
