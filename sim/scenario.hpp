@@ -1,0 +1,50 @@
+// Scenario files: human-edited TOML (with comments) naming everything a vector set depends on:
+// the world (sensor, LEDs, pose/trajectory, ambient, vibration), the chain's parameters, seeds
+// and duration. docs/scenarios.md lists every key with its unit.
+#ifndef HC_SIM_SCENARIO_HPP
+#define HC_SIM_SCENARIO_HPP
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "dsp/chain.hpp"
+#include "sim/world.hpp"
+
+namespace hc::sim {
+
+struct Scenario {
+  std::string name;            // [scenario] name: also the vector set's folder name
+  std::string description;
+  double duration_s = 1.0;     // > 0, <= 600
+  uint64_t seed = 1;           // master seed: noise, ADC noise, vibration derive from it
+  WorldParams world;
+  ChainParams chain;           // the receiver: TIA, band-pass, PLL, lock-in, ADC, schedule
+  std::string source_toml;     // the file's text, as read (recorded in the manifest)
+};
+
+// A scenario error: the message names the file, line and column where known, the key, what was
+// expected, and (for an unknown key) the closest known key.
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Parses TOML text (`origin` names it in messages), applies `overrides` ("key.path=value", as
+// given to --set; values parsed as TOML values), then validates. Throws ScenarioError.
+Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
+                        const std::vector<std::string>& overrides = {});
+// Reads and parses a file. Throws ScenarioError (also for a missing or unreadable file).
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// The chain parameters a scenario implies: s.chain with the LED carriers (nominal and actual
+// frequencies), ambient disturbers, dark current and seeds filled in from the world.
+ChainParams chain_params(const Scenario& s);
+
+// Every key a scenario accepts (dotted paths), for suggestions and docs.
+const std::vector<std::string>& scenario_keys();
+
+}  // namespace hc::sim
+
+#endif  // HC_SIM_SCENARIO_HPP
