@@ -68,7 +68,9 @@ class VectorSetWriter {
   // Opens stream `name` (file name + ".csv"); the writer keeps ownership.
   CsvWriter& stream(const std::string& name, const std::vector<std::string>& columns);
   // Closes every stream, writes manifest.json = `manifest` plus "format_version" and "files"
-  // ({name: {"sha256": hex, "rows": n, "columns": [...]}}), then renames into place.
+  // ({name: {"file": "name.csv", "sha256": hex, "rows": n, "columns": [...]}}), fsyncs, then
+  // renames into place (with overwrite, an existing set is moved aside and removed only after the
+  // rename succeeded). `manifest` must be an object without those two keys.
   void commit(nlohmann::json manifest);
   const std::string& temp_dir() const { return tmp_; }
 
@@ -88,19 +90,30 @@ class VectorSet {
   const nlohmann::json& manifest() const { return manifest_; }
   const std::string& dir() const { return dir_; }
   bool has(const std::string& stream) const;
+  // The manifest's stream names, sorted.
+  std::vector<std::string> streams() const;
+  // Problems that do not make the set unusable, one message each: files in the folder that the
+  // manifest does not list ("notes.txt is not part of the set ...").
+  const std::vector<std::string>& warnings() const { return warnings_; }
   // Parses stream `name` (checks the header against the manifest's columns, every row's count
-  // and that every field is an integer; errors name file:line:column).
+  // and that every field is an integer; errors name file:line:column). The file's SHA-256 and row
+  // count are checked again against the manifest (it may have changed since the set was opened).
   Table load(const std::string& name) const;
 
  private:
   std::string dir_;
   nlohmann::json manifest_;
+  std::vector<std::string> warnings_;
 };
 
 // SHA-256 of a file, lowercase hex (OpenSSL's EVP interface). Throws VectorSetError.
 std::string sha256_file(const std::string& path);
+// SHA-256 of a byte string, lowercase hex.
+std::string sha256_bytes(const std::string& bytes);
 
 // Parses one CSV text (used by load and by the fuzz target): header of names, integer fields.
+// Every line, the last included, ends in '\n'; no spaces, quotes, empty lines or empty fields.
+// Throws VectorSetError "origin:line:column (column 'name'): ..." for anything else.
 Table parse_csv(const std::string& text, const std::string& origin);
 
 }  // namespace hc::vec
