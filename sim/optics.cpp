@@ -57,4 +57,20 @@ std::array<double, 3> photocurrents(const Pose& pose, const LedEmitter& led,
   return i;
 }
 
+double irradiance(const Eigen::Vector3d& at, const LedEmitter& led) {
+  const Eigen::Vector3d d = at - led.position;  // LED -> point
+  const double r = d.norm();
+  const double cos_emit = std::max(0.0, (d / r).dot(led.axis.normalized()));
+  return led.intensity_w_sr * std::pow(cos_emit, lambertian_order(led.half_angle_deg)) / (r * r);
+}
+
+std::array<double, 3> incidence_cosines(const Pose& pose, const Eigen::Vector3d& led_position) {
+  const Eigen::Vector3d u = (led_position - pose.position).normalized();  // sensor -> LED
+  const Eigen::Matrix3d rot = sensor_to_world(pose);
+  const auto axes = photodiode_axes();
+  std::array<double, 3> c{};
+  for (size_t k = 0; k < 3; ++k) c[k] = (rot * axes[k]).dot(u);
+  return c;
+}
+
 }  // namespace hc::sim

@@ -47,6 +47,14 @@ std::array<double, 3> photocurrents(const Pose& pose, const LedEmitter& led,
 // Lambertian order m from the half-intensity angle: cos^m(theta_half) = 1/2.
 double lambertian_order(double half_angle_deg);
 
+// Irradiance (W/m^2) the LED produces at point `at`: I cos^m(theta_emit) / r^2, 0 behind the
+// LED's emission axis (theta_emit >= 90 deg).
+double irradiance(const Eigen::Vector3d& at, const LedEmitter& led);
+
+// Cosine of the angle between each photodiode's optical axis (world frame, for the pose) and the
+// direction from the sensor to `led_position`; negative when the LED is behind that photodiode.
+std::array<double, 3> incidence_cosines(const Pose& pose, const Eigen::Vector3d& led_position);
+
 }  // namespace hc::sim
 
 #endif  // HC_SIM_OPTICS_HPP
