@@ -15,13 +15,13 @@
 namespace hc::sim {
 
 struct Scenario {
-  std::string name;            // [scenario] name: also the vector set's folder name
+  std::string name;  // [scenario] name: also the vector set's folder name
   std::string description;
-  double duration_s = 1.0;     // > 0, <= 600
-  uint64_t seed = 1;           // master seed: noise, ADC noise, vibration derive from it
+  double duration_s = 1.0;  // > 0, <= 600
+  uint64_t seed = 1;        // master seed: noise, ADC noise, vibration derive from it
   WorldParams world;
-  ChainParams chain;           // the receiver: TIA, band-pass, PLL, lock-in, ADC, schedule
-  std::string source_toml;     // the file's text, as read (recorded in the manifest)
+  ChainParams chain;        // the receiver: TIA, band-pass, PLL, lock-in, ADC, schedule
+  std::string source_toml;  // the file's text, as read (recorded in the manifest)
 };
 
 // A scenario error: the message names the file, line and column where known, the key, what was
@@ -42,8 +42,24 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 // frequencies), ambient disturbers, dark current and seeds filled in from the world.
 ChainParams chain_params(const Scenario& s);
 
-// Every key a scenario accepts (dotted paths), for suggestions and docs.
+// Every key a scenario accepts (dotted paths), for suggestions and docs. The keys of the i-th
+// [[led]] table are listed as "led.0.<key>" and "led.1.<key>" (the form --set takes).
 const std::vector<std::string>& scenario_keys();
+
+// One documented key: the dotted path ("led.N.<key>" for the [[led]] tables), its TOML type,
+// unit, default and meaning (docs/scenarios.md lists them).
+struct ScenarioKeyInfo {
+  std::string key;
+  std::string type;
+  std::string unit;
+  std::string default_value;
+  std::string meaning;
+};
+const std::vector<ScenarioKeyInfo>& scenario_key_info();
+
+// The nominal frequency given to the second carrier when a scenario has one [[led]] (its LED is
+// absent, lit = false): the first of 11, 17 and 5 kHz at least 2 kHz away from `first_hz`.
+double absent_carrier_hz(double first_hz);
 
 }  // namespace hc::sim
 

@@ -1,0 +1,1035 @@
+#include "sim/scenario.hpp"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "dsp/prng.hpp"
+
+namespace hc::sim {
+
+// sim/world.cpp: the tabulated stand-in for the paper's Fig. 3 measured curve (FWHM 120 deg).
+std::vector<std::pair<double, double>> fig3_sensitivity_table();
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// The schema: every key, its type, unit, default and meaning. "led.N." keys belong to the i-th
+// [[led]] table. The order is the documentation's.
+
+struct KeyDef {
+  const char* key;
+  const char* type;
+  const char* unit;
+  const char* def;
+  const char* meaning;
+};
+
+const KeyDef kKeys[] = {
+    {"scenario.name", "string", "-", "file name without .toml",
+     "name of the scenario and of the vector set's folder: letters, digits, '_', '-', '.'"},
+    {"scenario.description", "string", "-", "\"\"", "free text, recorded in the manifest"},
+    {"scenario.duration_s", "number", "s", "1.0", "length of the run, > 0 and <= 600"},
+    {"scenario.seed", "integer", "-", "1",
+     "master seed (>= 0): photodiode noise, ADC noise and vibration jitter derive from it"},
+
+    {"sensor.area_mm2", "number", "mm^2", "7.5", "radiant sensitive area of each photodiode"},
+    {"sensor.responsivity_a_w", "number", "A/W", "0.6", "responsivity at the LED wavelength"},
+    {"sensor.dark_current_na", "number", "nA", "2.0",
+     "dark current of each photodiode, 0 .. 100000"},
+    {"sensor.sensitivity", "string", "-", "\"cosine\"",
+     "angular sensitivity: \"cosine\", \"table\" (sensor.table) or \"fig3\" (built-in table)"},
+    {"sensor.table", "array of [deg, rel]", "deg, 1", "-",
+     "with sensitivity = \"table\": (angle from the optical axis, relative response) pairs, "
+     "angles increasing from 0, responses in [0, 1], linear between, 0 beyond the last angle"},
+
+    {"led.N.frequency_hz", "number", "Hz", "required",
+     "nominal carrier: what the receiver is tuned to; 0 < f < 200000 (Nyquist)"},
+    {"led.N.offset_ppm", "number", "ppm", "0",
+     "the LED oscillator's error: actual = nominal (1 + ppm 1e-6); |ppm| <= 100000"},
+    {"led.N.position_m", "[x, y, z]", "m", "required", "LED position, world frame"},
+    {"led.N.axis", "[x, y, z]", "-", "[0, 0, -1]", "emission axis (any length > 0)"},
+    {"led.N.intensity_mw_sr", "number", "mW/sr", "60", "radiant intensity on axis, >= 0"},
+    {"led.N.half_angle_deg", "number", "deg", "60",
+     "half-intensity angle, 0 < a < 90 (Lambertian order from it)"},
+    {"led.N.lit", "boolean", "-", "true", "false: the LED is absent (its carrier sees nothing)"},
+
+    {"ambient.preset", "string", "-", "\"dark\"",
+     "dark, half_light, daylight, mains_flicker, fluorescent, led_lamp; the keys below "
+     "override single values of the preset"},
+    {"ambient.dc_ua", "number", "uA", "preset", "ambient photocurrent per photodiode, 0 .. 500"},
+    {"ambient.flicker_depth", "number", "fraction", "preset",
+     "mains flicker depth of the fundamental (2 x mains), of the ambient DC, 0 .. 1"},
+    {"ambient.flicker_harmonics", "array of numbers", "fraction", "preset",
+     "relative amplitudes of flicker harmonics 1..N (N <= 8), each -1 .. 1"},
+    {"ambient.mains_hz", "number", "Hz", "preset", "mains frequency, 0 < f <= 1000"},
+    {"ambient.ballast_hz", "number", "Hz", "preset",
+     "fluorescent ballast frequency, 0 < f < 200000"},
+    {"ambient.ballast_depth", "number", "fraction", "preset",
+     "ballast modulation depth, of the ambient DC, 0 .. 1 (0 = off)"},
+    {"ambient.pwm_hz", "number", "Hz", "preset", "LED-lamp PWM frequency, 0 < f < 200000"},
+    {"ambient.pwm_duty", "number", "fraction", "preset", "LED-lamp PWM duty cycle, 0 < D <= 1"},
+    {"ambient.pwm_depth", "number", "fraction", "preset",
+     "half the PWM's peak-to-peak swing, of the ambient DC, 0 .. 1 (0 = off)"},
+
+    {"trajectory.kind", "string", "-", "\"static\"",
+     "\"static\", \"raster\", \"circle\" or \"waypoints\"; keys of another kind are an error"},
+    {"trajectory.center_m", "[x, y, z]", "m", "[0, 0, 0]",
+     "static position / raster centre / circle centre (all kinds but waypoints)"},
+    {"trajectory.boresight", "[x, y, z]", "-", "[0, 0, 1]",
+     "where the sensor looks at zero heading, roll and pitch (any length > 0)"},
+    {"trajectory.width_x_m", "number", "m", "0.6", "raster: row length along x, >= 0"},
+    {"trajectory.width_y_m", "number", "m", "0.4", "raster: extent in y over the rows, >= 0"},
+    {"trajectory.rows", "integer", "-", "5", "raster: number of rows, 1 .. 10000"},
+    {"trajectory.speed_m_s", "number", "m/s", "0.2", "raster: speed along the path, > 0"},
+    {"trajectory.radius_m", "number", "m", "0.5", "circle: radius, >= 0"},
+    {"trajectory.period_s", "number", "s", "20", "circle: time for one turn, > 0"},
+    {"trajectory.heading_amp_deg", "number", "deg", "0",
+     "circle: heading = amp sin(2 pi t / heading_period_s), >= 0"},
+    {"trajectory.heading_period_s", "number", "s", "10", "circle: heading period, > 0"},
+    {"trajectory.waypoints_csv", "string", "path", "required for waypoints",
+     "waypoints: CSV with header t_s,x_m,y_m,z_m,heading_deg, relative to the scenario file"},
+
+    {"vibration.roll_amp_deg", "number", "deg", "0", "sinusoidal roll amplitude, >= 0"},
+    {"vibration.pitch_amp_deg", "number", "deg", "0", "sinusoidal pitch amplitude, >= 0"},
+    {"vibration.freq_hz", "number", "Hz", "8", "frequency of the roll/pitch sinusoid, > 0"},
+    {"vibration.jitter_deg", "number", "deg", "0",
+     "rms of a white roll/pitch jitter resampled every 1 ms, >= 0"},
+
+    {"chain.tia.rf_kohm", "number", "kOhm", "100", "TIA feedback resistor"},
+    {"chain.tia.cf_pf", "number", "pF", "10", "TIA feedback capacitor"},
+    {"chain.tia.hp_hz", "number", "Hz", "300", "AC-coupling corner"},
+    {"chain.tia.rail_v", "number", "V", "2.4", "TIA swing around mid-supply"},
+    {"chain.bandpass.q", "number", "-", "5", "band-pass quality factor, > 0.5"},
+    {"chain.bandpass.gain", "number", "V/V", "10", "band-pass centre gain"},
+    {"chain.bandpass.rail_v", "number", "V", "2.4", "band-pass output swing around mid-supply"},
+    {"chain.pll.fn_hz", "number", "Hz", "100", "PLL natural frequency"},
+    {"chain.pll.zeta", "number", "-", "0.707", "PLL damping"},
+    {"chain.pll.tuning_range", "number", "fraction", "0.05",
+     "NCO limited to carrier (1 +- range): the hold-in range"},
+    {"chain.pll.ripple_pole_hz", "number", "Hz", "1000", "loop filter's ripple pole"},
+    {"chain.pll.lock_tau_ms", "number", "ms", "3", "lock detector low-pass time constant"},
+    {"chain.pll.lock_assert", "number", "-", "0.6", "lock detector: lock flag set above"},
+    {"chain.pll.lock_deassert", "number", "-", "0.3", "lock detector: lock flag cleared below"},
+    {"chain.pll.hysteresis_v", "number", "V", "0", "input comparator hysteresis (0 = sign)"},
+    {"chain.lockin.lpf_hz", "number", "Hz", "100", "lock-in low-pass cut-off (-3 dB)"},
+    {"chain.lockin.gain", "number", "V/V", "50", "lock-in output-stage DC gain"},
+    {"chain.lockin.rail_lo_v", "number", "V", "0", "lock-in output's lower rail"},
+    {"chain.lockin.rail_hi_v", "number", "V", "5", "lock-in output's upper rail"},
+    {"chain.lockin.mixer", "string", "-", "\"square\"",
+     "\"square\" (switching mixer), \"square_sampled\" (the same, naively sampled) or \"sine\" "
+     "(multiplier)"},
+    {"chain.adc.vref_v", "number", "V", "5", "ADC reference (AVcc)"},
+    {"chain.adc.offset_lsb", "number", "LSB", "0", "ADC input-referred offset"},
+    {"chain.adc.gain_error", "number", "fraction", "0", "ADC gain error (0.001 = +0.1 %)"},
+    {"chain.adc.noise_lsb", "number", "LSB", "0", "ADC input-referred Gaussian noise sigma"},
+    {"chain.noise.enabled", "boolean", "-", "true", "shot and amplifier noise of the photocurrent"},
+    {"chain.noise.temperature_k", "number", "K", "300", "temperature of the feedback resistor"},
+    {"chain.noise.amp_floor_pa_rthz", "number", "pA/sqrt(Hz)", "0.15",
+     "input-referred amplifier current-noise floor"},
+};
+
+const char* const kTables[] = {
+    "scenario",  "sensor",         "led",       "ambient",      "trajectory", "vibration",  "chain",
+    "chain.tia", "chain.bandpass", "chain.pll", "chain.lockin", "chain.adc",  "chain.noise"};
+
+// Keys that apply only to one trajectory kind.
+const std::map<std::string, std::string>& kind_of_key() {
+  static const std::map<std::string, std::string> m = {
+      {"trajectory.width_x_m", "raster"},
+      {"trajectory.width_y_m", "raster"},
+      {"trajectory.rows", "raster"},
+      {"trajectory.speed_m_s", "raster"},
+      {"trajectory.radius_m", "circle"},
+      {"trajectory.period_s", "circle"},
+      {"trajectory.heading_amp_deg", "circle"},
+      {"trajectory.heading_period_s", "circle"},
+      {"trajectory.waypoints_csv", "waypoints"},
+  };
+  return m;
+}
+
+std::string expand_led(const std::string& key, int i) {
+  return "led." + std::to_string(i) + key.substr(5);  // "led.N" -> "led.<i>"
+}
+
+// Leaf keys with led.N expanded, plus the table names: the candidates for suggestions.
+const std::vector<std::string>& candidate_keys() {
+  static const std::vector<std::string> c = [] {
+    std::vector<std::string> v = scenario_keys();
+    for (const char* t : kTables) v.emplace_back(t);
+    return v;
+  }();
+  return c;
+}
+
+size_t levenshtein(const std::string& a, const std::string& b) {
+  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0u : 1u);
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string leaf_of(const std::string& k) {
+  const size_t d = k.rfind('.');
+  return d == std::string::npos ? k : k.substr(d + 1);
+}
+
+// The closest known key, or "" if none is close: edit distance over the whole dotted path, or
+// over the last segment (+1) so that a key put in the wrong table is still found.
+std::string closest_key(const std::string& key) {
+  std::string best;
+  size_t best_d = static_cast<size_t>(-1);
+  const std::string leaf = leaf_of(key);
+  for (const auto& c : candidate_keys()) {
+    size_t d = levenshtein(key, c);
+    const std::string cl = leaf_of(c);
+    if (cl.size() > 2) d = std::min(d, levenshtein(leaf, cl) + 1);
+    if (d < best_d) {
+      best_d = d;
+      best = c;
+    }
+  }
+  const size_t limit = std::max<size_t>(3, key.size() / 3);
+  return best_d <= limit ? best : std::string();
+}
+
+std::string unknown_key_message(const std::string& key, const std::string& where = "") {
+  std::string m = "unknown key '" + key + "'" + where;
+  const std::string s = closest_key(key);
+  if (!s.empty()) {
+    m += ": did you mean '" + s + "'?";
+  } else {
+    m += " (docs/scenarios.md lists every key)";
+  }
+  return m;
+}
+
+bool is_leaf_key(const std::string& k) {
+  static const std::set<std::string> s(scenario_keys().begin(), scenario_keys().end());
+  return s.count(k) != 0;
+}
+bool is_table_key(const std::string& k) {
+  for (const char* t : kTables)
+    if (k == t) return true;
+  return false;
+}
+
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::date:
+      return "a date";
+    case toml::node_type::time:
+      return "a time";
+    case toml::node_type::date_time:
+      return "a date-time";
+    default:
+      return "nothing";
+  }
+}
+
+std::string pos_string(const std::string& origin, const toml::source_position& p) {
+  return origin + ":" + std::to_string(p.line) + ":" + std::to_string(p.column);
+}
+
+std::string fmt(double v) {
+  std::ostringstream o;
+  o.precision(10);
+  o << v;
+  return o.str();
+}
+
+std::string trim(const std::string& s) {
+  const size_t a = s.find_first_not_of(" \t\r\n");
+  if (a == std::string::npos) return "";
+  const size_t b = s.find_last_not_of(" \t\r\n");
+  return s.substr(a, b - a + 1);
+}
+
+std::vector<std::string> split_dots(const std::string& k) {
+  std::vector<std::string> out;
+  size_t a = 0;
+  while (true) {
+    const size_t d = k.find('.', a);
+    out.push_back(k.substr(a, d == std::string::npos ? std::string::npos : d - a));
+    if (d == std::string::npos) break;
+    a = d + 1;
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Overrides: "key.path=value" applied to the parsed table before it is read.
+
+void apply_override(toml::table& root, const std::string& text,
+                    std::map<std::string, std::string>& where) {
+  const std::string ctx = "--set '" + text + "'";
+  const size_t eq = text.find('=');
+  if (eq == std::string::npos) {
+    throw ScenarioError(ctx + ": expected key.path=value (e.g. trajectory.radius_m=1.0)");
+  }
+  const std::string key = trim(text.substr(0, eq));
+  const std::string val = trim(text.substr(eq + 1));
+  if (!is_leaf_key(key)) throw ScenarioError(ctx + ": " + unknown_key_message(key));
+  if (val.empty()) throw ScenarioError(ctx + ": no value after '=' for " + key);
+
+  // The value as a TOML value; text that is not one (raster, a path) is taken as a string.
+  toml::table vt;
+  bool ok = false;
+  if (val.find_first_of("\r\n") == std::string::npos) {
+    try {
+      vt = toml::parse(std::string_view("v = " + val), std::string_view("--set"));
+      ok = vt.size() == 1 && vt.contains("v");
+    } catch (const toml::parse_error&) {
+      ok = false;
+    }
+  }
+  if (!ok) {
+    vt = toml::table{};
+    vt.insert_or_assign("v", val);
+  }
+  toml::node& value = *vt.get("v");
+
+  const std::vector<std::string> parts = split_dots(key);
+  toml::table* t = &root;
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    const std::string& seg = parts[i];
+    if (i == 0 && seg == "led") {
+      toml::node* n = root.get("led");
+      if (n == nullptr) {
+        root.insert("led", toml::array{});
+        n = root.get("led");
+      }
+      toml::array* arr = n->as_array();
+      if (arr == nullptr || !arr->is_array_of_tables()) {
+        if (arr == nullptr || !arr->empty()) {
+          throw ScenarioError(ctx + ": 'led' in the file is not a list of [[led]] tables");
+        }
+      }
+      const size_t idx = static_cast<size_t>(std::stoul(parts[1]));  // "0" or "1" (known key)
+      if (idx > arr->size()) {
+        throw ScenarioError(ctx + ": the scenario has " + std::to_string(arr->size()) +
+                            " [[led]] table(s); --set can change those or add the next one (led." +
+                            std::to_string(arr->size()) + ")");
+      }
+      if (idx == arr->size()) arr->push_back(toml::table{});
+      t = (*arr)[idx].as_table();
+      ++i;  // the index segment
+      continue;
+    }
+    toml::node* n = t->get(seg);
+    if (n == nullptr) {
+      t->insert(seg, toml::table{});
+      n = t->get(seg);
+    }
+    if (!n->is_table()) {
+      throw ScenarioError(ctx + ": '" + seg + "' in the file is " + type_name(*n) +
+                          ", not a table");
+    }
+    t = n->as_table();
+  }
+  t->insert_or_assign(parts.back(), value);
+  where[key] = ctx;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading: every value through one place, which checks its type and knows where it came from.
+
+class Reader {
+ public:
+  Reader(const std::string& origin, const toml::table& root,
+         const std::map<std::string, std::string>& overridden)
+      : origin_(origin), root_(root), over_(overridden) {}
+
+  // Every key in the document must be known; reports all unknown keys at once, by line.
+  void check_keys() {
+    std::vector<std::pair<toml::source_position, std::string>> bad;
+    walk(root_, "", bad);
+    if (bad.empty()) return;
+    std::stable_sort(bad.begin(), bad.end(), [](const auto& a, const auto& b) {
+      return a.first.line != b.first.line ? a.first.line < b.first.line
+                                          : a.first.column < b.first.column;
+    });
+    std::string m;
+    for (const auto& [p, key] : bad) {
+      if (!m.empty()) m += "\n";
+      m += pos_string(origin_, p) + ": " +
+           unknown_key_message(key, " at line " + std::to_string(p.line));
+    }
+    throw ScenarioError(m);
+  }
+
+  const toml::node* find(const std::string& key) const {
+    const std::vector<std::string> parts = split_dots(key);
+    const toml::node* n = &root_;
+    for (size_t i = 0; i < parts.size(); ++i) {
+      if (n->is_array()) {
+        const toml::array& a = *n->as_array();
+        const std::string& seg = parts[i];
+        if (seg.empty() || seg.size() > 3 ||
+            seg.find_first_not_of("0123456789") != std::string::npos) {
+          return nullptr;
+        }
+        const size_t idx = static_cast<size_t>(std::stoul(seg));
+        if (idx >= a.size()) return nullptr;
+        n = a.get(idx);
+        continue;
+      }
+      const toml::table* t = n->as_table();
+      if (t == nullptr) return nullptr;
+      n = t->get(parts[i]);
+      if (n == nullptr) return nullptr;
+    }
+    return n;
+  }
+  bool has(const std::string& key) const { return find(key) != nullptr; }
+
+  // "file:line:column" of a key's value, or the --set that gave it.
+  std::string where(const std::string& key) const {
+    auto it = over_.find(key);
+    if (it != over_.end()) return it->second;
+    const toml::node* n = find(key);
+    if (n == nullptr || !n->source().begin) return origin_;
+    return pos_string(origin_, n->source().begin);
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw ScenarioError(where(key) + ": " + what);
+  }
+  // The same for a value inside an array ("led.0.position_m[1]"), located by its node.
+  [[noreturn]] void fail_at(const std::string& key, const toml::node& n,
+                            const std::string& what) const {
+    const std::string base = key.substr(0, key.find('['));
+    if (over_.count(base) == 0 && n.source().begin) {
+      throw ScenarioError(pos_string(origin_, n.source().begin) + ": " + what);
+    }
+    fail(base, what);
+  }
+
+  [[noreturn]] void type_error(const std::string& key, const std::string& expected,
+                               const toml::node& n) const {
+    fail_at(key, n, "expected " + expected + " for " + key + ", got " + type_name(n));
+  }
+
+  double number_of(const std::string& key, const toml::node& n) const {
+    if (!n.is_number()) type_error(key, "a number", n);
+    const double v = n.value<double>().value_or(0.0);
+    if (!std::isfinite(v)) {
+      fail_at(key, n, "expected a finite number for " + key + ", got " + fmt(v));
+    }
+    return v;
+  }
+
+  double number(const std::string& key, double def) const {
+    const toml::node* n = find(key);
+    return n == nullptr ? def : number_of(key, *n);
+  }
+  int64_t integer(const std::string& key, int64_t def) const {
+    const toml::node* n = find(key);
+    if (n == nullptr) return def;
+    if (!n->is_integer()) type_error(key, "an integer", *n);
+    return n->value<int64_t>().value_or(0);
+  }
+  bool boolean(const std::string& key, bool def) const {
+    const toml::node* n = find(key);
+    if (n == nullptr) return def;
+    if (!n->is_boolean()) type_error(key, "a boolean (true or false)", *n);
+    return n->value<bool>().value_or(def);
+  }
+  std::string string(const std::string& key, const std::string& def) const {
+    const toml::node* n = find(key);
+    if (n == nullptr) return def;
+    if (!n->is_string()) type_error(key, "a string", *n);
+    return n->value<std::string>().value_or(def);
+  }
+  Eigen::Vector3d vec3(const std::string& key, const Eigen::Vector3d& def) const {
+    const toml::node* n = find(key);
+    if (n == nullptr) return def;
+    const toml::array* a = n->as_array();
+    if (a == nullptr || a->size() != 3) {
+      type_error(key, "an array of three numbers [x, y, z]",
+                 *n);  // (an array of another length is reported as "an array")
+    }
+    Eigen::Vector3d v;
+    for (size_t i = 0; i < 3; ++i) {
+      v[static_cast<Eigen::Index>(i)] = number_of(key + "[" + std::to_string(i) + "]", *a->get(i));
+    }
+    return v;
+  }
+  std::vector<double> numbers(const std::string& key) const {
+    const toml::node* n = find(key);
+    std::vector<double> out;
+    if (n == nullptr) return out;
+    const toml::array* a = n->as_array();
+    if (a == nullptr) type_error(key, "an array of numbers", *n);
+    for (size_t i = 0; i < a->size(); ++i) {
+      out.push_back(number_of(key + "[" + std::to_string(i) + "]", *a->get(i)));
+    }
+    return out;
+  }
+  std::string choice(const std::string& key, const std::string& def,
+                     const std::vector<std::string>& allowed) const {
+    const std::string v = string(key, def);
+    if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "\"" : ", \"") + a + "\"";
+      fail(key, key + " must be one of " + list + ", got \"" + v + "\"");
+    }
+    return v;
+  }
+
+  const std::string& origin() const { return origin_; }
+
+ private:
+  void walk(const toml::table& t, const std::string& prefix,
+            std::vector<std::pair<toml::source_position, std::string>>& bad) const {
+    for (auto&& [k, v] : t) {
+      const std::string path = prefix + std::string(k.str());
+      toml::source_position p = k.source().begin;
+      if (!p) p = v.source().begin;
+      if (path == "led") {
+        if (const toml::array* a = v.as_array(); a != nullptr && a->is_array_of_tables()) {
+          // Tables beyond the second are reported as "more than two [[led]]" when read.
+          for (size_t i = 0; i < a->size() && i < static_cast<size_t>(kNumCarriers); ++i) {
+            walk(*a->get(i)->as_table(), "led." + std::to_string(i) + ".", bad);
+          }
+        }
+        continue;  // a 'led' that is not [[led]] tables is a type error when read
+      }
+      if (is_leaf_key(path)) continue;
+      if (v.is_table() && is_table_key(path)) {
+        walk(*v.as_table(), path + ".", bad);
+        continue;
+      }
+      if (v.is_table() && !v.as_table()->empty()) {
+        walk(*v.as_table(), path + ".", bad);  // an unknown table: report its keys
+        continue;
+      }
+      if (is_table_key(path)) continue;  // a known table given as a value: a type error later
+      bad.emplace_back(p, path);
+    }
+  }
+
+  std::string origin_;
+  const toml::table& root_;
+  const std::map<std::string, std::string>& over_;
+};
+
+// A known table given as something else ("sensor = 3"), or [[led]] written as [led].
+void check_table_types(const Reader& r, const toml::table& root) {
+  for (const char* t : kTables) {
+    const toml::node* n = r.find(t);
+    if (n == nullptr) continue;
+    if (std::string(t) == "led") {
+      const toml::array* a = n->as_array();
+      if (a == nullptr || !a->is_array_of_tables()) {
+        r.fail("led", "expected [[led]] tables (an array of tables) for led, got " + type_name(*n) +
+                          ": write each LED as a [[led]] table");
+      }
+      continue;
+    }
+    if (!n->is_table()) r.type_error(t, "a table [" + std::string(t) + "]", *n);
+  }
+  (void)root;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Value checks.
+
+void require(const Reader& r, const std::string& key, bool ok, const std::string& rule,
+             double got) {
+  if (!ok) r.fail(key, key + " must be " + rule + ", got " + fmt(got));
+}
+
+int32_t to_q15(double frac) {
+  return static_cast<int32_t>(std::lround(frac * kQ15One));
+}
+
+void read_sensor(const Reader& r, SensorParams& s) {
+  const double area = r.number("sensor.area_mm2", s.photodiode.area_m2 * 1e6);
+  require(r, "sensor.area_mm2", area > 0 && area <= 1e4, "> 0 and <= 10000 (mm^2)", area);
+  s.photodiode.area_m2 = area * 1e-6;
+  const double resp = r.number("sensor.responsivity_a_w", s.photodiode.responsivity_a_w);
+  require(r, "sensor.responsivity_a_w", resp > 0 && resp <= 10, "> 0 and <= 10 (A/W)", resp);
+  s.photodiode.responsivity_a_w = resp;
+  const double dark = r.number("sensor.dark_current_na", s.dark_current_a * 1e9);
+  require(r, "sensor.dark_current_na", dark >= 0 && dark <= 100000, ">= 0 and <= 100000 (nA)",
+          dark);
+  s.dark_current_a = dark * 1e-9;
+
+  const std::string kind = r.choice("sensor.sensitivity", "cosine", {"cosine", "table", "fig3"});
+  if (kind != "table" && r.has("sensor.table")) {
+    r.fail("sensor.table", "sensor.table applies only with sensitivity = \"table\" (it is \"" +
+                               kind + "\"): remove it or set sensor.sensitivity = \"table\"");
+  }
+  if (kind == "cosine") {
+    s.sensitivity = SensitivityKind::Cosine;
+    s.table.clear();
+    return;
+  }
+  s.sensitivity = SensitivityKind::Table;
+  if (kind == "fig3") {
+    s.table = fig3_sensitivity_table();
+    return;
+  }
+  const toml::node* n = r.find("sensor.table");
+  if (n == nullptr) {
+    r.fail("sensor.sensitivity",
+           "sensitivity = \"table\" needs sensor.table = [[deg, rel], ...] (at least two rows)");
+  }
+  const toml::array* a = n->as_array();
+  if (a == nullptr) r.type_error("sensor.table", "an array of [deg, rel] pairs", *n);
+  s.table.clear();
+  for (size_t i = 0; i < a->size(); ++i) {
+    const std::string k = "sensor.table[" + std::to_string(i) + "]";
+    const toml::array* row = a->get(i)->as_array();
+    if (row == nullptr || row->size() != 2) {
+      r.fail_at(
+          k, *a->get(i),
+          "expected a [deg, rel] pair for " + k + ", got " +
+              (row == nullptr ? type_name(*a->get(i)) : std::to_string(row->size()) + " values"));
+    }
+    const double deg = r.number_of(k + "[0]", *row->get(0));
+    const double rel = r.number_of(k + "[1]", *row->get(1));
+    if (i == 0 && deg != 0.0) r.fail_at(k, *a->get(i), k + " must start at 0 deg, got " + fmt(deg));
+    if (i > 0 && !(deg > s.table.back().first)) {
+      r.fail_at(
+          k, *a->get(i),
+          k + ": angles must increase, got " + fmt(deg) + " after " + fmt(s.table.back().first));
+    }
+    if (deg > 180) r.fail_at(k, *a->get(i), k + ": angle must be <= 180 deg, got " + fmt(deg));
+    if (rel < 0 || rel > 1) {
+      r.fail_at(k, *a->get(i), k + ": relative response must be in [0, 1], got " + fmt(rel));
+    }
+    s.table.emplace_back(deg, rel);
+  }
+  if (s.table.size() < 2) {
+    r.fail("sensor.table", "sensor.table needs at least two [deg, rel] rows, got " +
+                               std::to_string(s.table.size()));
+  }
+}
+
+void read_led(const Reader& r, int i, LedParams& led) {
+  const std::string p = "led." + std::to_string(i) + ".";
+  if (!r.has(p + "frequency_hz")) {
+    r.fail("led", "[[led]] number " + std::to_string(i + 1) + " has no frequency_hz (Hz)");
+  }
+  if (!r.has(p + "position_m")) {
+    r.fail("led", "[[led]] number " + std::to_string(i + 1) + " has no position_m = [x, y, z] (m)");
+  }
+  const double f = r.number(p + "frequency_hz", led.frequency_hz);
+  if (!(f > 0)) r.fail(p + "frequency_hz", p + "frequency_hz must be > 0 Hz, got " + fmt(f));
+  if (f >= kFs / 2.0) {
+    r.fail(p + "frequency_hz", p + "frequency_hz " + fmt(f) +
+                                   " Hz is at or above the simulation's Nyquist frequency (" +
+                                   fmt(kFs / 2.0) + " Hz)");
+  }
+  led.frequency_hz = f;
+  const double ppm = r.number(p + "offset_ppm", 0.0);
+  require(r, p + "offset_ppm", std::fabs(ppm) <= 100000, "within +-100000 (ppm)", ppm);
+  led.offset_ppm = ppm;
+  const double actual = f * (1.0 + ppm * 1e-6);
+  if (actual >= kFs / 2.0) {
+    r.fail(p + "offset_ppm", "the actual carrier of led." + std::to_string(i) + ", " + fmt(actual) +
+                                 " Hz, is at or above Nyquist (200000 Hz)");
+  }
+  led.position = r.vec3(p + "position_m", led.position);
+  led.axis = r.vec3(p + "axis", led.axis);
+  if (!(led.axis.norm() > 1e-12)) r.fail(p + "axis", p + "axis must not be [0, 0, 0]");
+  const double mw = r.number(p + "intensity_mw_sr", 60.0);
+  require(r, p + "intensity_mw_sr", mw >= 0 && mw <= 1e6, ">= 0 and <= 1e6 (mW/sr)", mw);
+  led.intensity_w_sr = mw * 1e-3;
+  const double ha = r.number(p + "half_angle_deg", led.half_angle_deg);
+  require(r, p + "half_angle_deg", ha > 0 && ha < 90, "> 0 and < 90 (deg)", ha);
+  led.half_angle_deg = ha;
+  led.lit = r.boolean(p + "lit", true);
+}
+
+void read_ambient(const Reader& r, AmbientParams& a) {
+  const std::string preset = r.string("ambient.preset", "dark");
+  try {
+    a = ambient_preset(preset);
+  } catch (const std::exception& e) {
+    r.fail("ambient.preset", std::string("ambient.preset: ") + e.what());
+  }
+  a.preset = preset;
+  if (r.has("ambient.dc_ua")) {
+    const double v = r.number("ambient.dc_ua", 0);
+    require(r, "ambient.dc_ua", v >= 0 && v <= 500, ">= 0 and <= 500 (uA)", v);
+    a.dc_a = v * 1e-6;
+  }
+  if (r.has("ambient.flicker_depth")) {
+    const double v = r.number("ambient.flicker_depth", 0);
+    require(r, "ambient.flicker_depth", v >= 0 && v <= 1, "in [0, 1] (fraction of the DC)", v);
+    a.flicker.depth_q15 = to_q15(v);
+  }
+  if (r.has("ambient.flicker_harmonics")) {
+    const std::vector<double> h = r.numbers("ambient.flicker_harmonics");
+    if (h.empty() || h.size() > static_cast<size_t>(kMaxFlickerHarmonics)) {
+      r.fail("ambient.flicker_harmonics",
+             "ambient.flicker_harmonics needs 1 to 8 values, got " + std::to_string(h.size()));
+    }
+    a.flicker.harmonics_q15.clear();
+    for (double v : h) {
+      require(r, "ambient.flicker_harmonics", v >= -1 && v <= 1, "values in [-1, 1]", v);
+      a.flicker.harmonics_q15.push_back(to_q15(v));
+    }
+  }
+  if (r.has("ambient.mains_hz")) {
+    const double v = r.number("ambient.mains_hz", 0);
+    require(r, "ambient.mains_hz", v > 0 && v <= 1000, "> 0 and <= 1000 (Hz)", v);
+    a.flicker.mains_mhz = static_cast<uint64_t>(std::llround(v * 1000.0));
+  }
+  if (r.has("ambient.ballast_hz")) {
+    const double v = r.number("ambient.ballast_hz", 0);
+    require(r, "ambient.ballast_hz", v > 0 && v < kFs / 2.0, "> 0 and below Nyquist (200000 Hz)",
+            v);
+    a.ballast.freq_mhz = static_cast<uint64_t>(std::llround(v * 1000.0));
+  }
+  if (r.has("ambient.ballast_depth")) {
+    const double v = r.number("ambient.ballast_depth", 0);
+    require(r, "ambient.ballast_depth", v >= 0 && v <= 1, "in [0, 1] (fraction of the DC)", v);
+    a.ballast.depth_q15 = to_q15(v);
+  }
+  if (r.has("ambient.pwm_hz")) {
+    const double v = r.number("ambient.pwm_hz", 0);
+    require(r, "ambient.pwm_hz", v > 0 && v < kFs / 2.0, "> 0 and below Nyquist (200000 Hz)", v);
+    a.pwm.freq_mhz = static_cast<uint64_t>(std::llround(v * 1000.0));
+  }
+  if (r.has("ambient.pwm_duty")) {
+    const double v = r.number("ambient.pwm_duty", 0);
+    require(r, "ambient.pwm_duty", v > 0 && v <= 1, "> 0 and <= 1", v);
+    const double thr = std::round(v * 4294967296.0);
+    a.pwm.duty_threshold =
+        thr >= 4294967295.0 ? 0xFFFFFFFFu : static_cast<uint32_t>(std::max(1.0, thr));
+  }
+  if (r.has("ambient.pwm_depth")) {
+    const double v = r.number("ambient.pwm_depth", 0);
+    require(r, "ambient.pwm_depth", v >= 0 && v <= 1, "in [0, 1] (fraction of the DC)", v);
+    a.pwm.depth_q15 = to_q15(v);
+  }
+}
+
+void read_trajectory(const Reader& r, TrajectoryParams& t, const std::string& origin) {
+  const std::string kind =
+      r.choice("trajectory.kind", "static", {"static", "raster", "circle", "waypoints"});
+  for (const auto& [key, k] : kind_of_key()) {
+    if (k != kind && r.has(key)) {
+      r.fail(key, key + " applies to trajectory.kind = \"" + k + "\", not \"" + kind +
+                      "\": remove it or change trajectory.kind");
+    }
+  }
+  if (kind == "waypoints" && r.has("trajectory.center_m")) {
+    r.fail("trajectory.center_m",
+           "trajectory.center_m does not apply to kind = \"waypoints\" (the CSV gives positions)");
+  }
+  t.center = r.vec3("trajectory.center_m", t.center);
+  t.boresight = r.vec3("trajectory.boresight", t.boresight);
+  if (!(t.boresight.norm() > 1e-12)) {
+    r.fail("trajectory.boresight", "trajectory.boresight must not be [0, 0, 0]");
+  }
+  if (kind == "static") {
+    t.kind = TrajectoryKind::Static;
+  } else if (kind == "raster") {
+    t.kind = TrajectoryKind::Raster;
+    t.width_x_m = r.number("trajectory.width_x_m", t.width_x_m);
+    require(r, "trajectory.width_x_m", t.width_x_m >= 0 && t.width_x_m <= 1000,
+            ">= 0 and <= 1000 (m)", t.width_x_m);
+    t.width_y_m = r.number("trajectory.width_y_m", t.width_y_m);
+    require(r, "trajectory.width_y_m", t.width_y_m >= 0 && t.width_y_m <= 1000,
+            ">= 0 and <= 1000 (m)", t.width_y_m);
+    const int64_t rows = r.integer("trajectory.rows", t.rows);
+    require(r, "trajectory.rows", rows >= 1 && rows <= 10000, ">= 1 and <= 10000",
+            static_cast<double>(rows));
+    t.rows = static_cast<int>(rows);
+    t.speed_m_s = r.number("trajectory.speed_m_s", t.speed_m_s);
+    require(r, "trajectory.speed_m_s", t.speed_m_s > 0 && t.speed_m_s <= 100,
+            "> 0 and <= 100 (m/s)", t.speed_m_s);
+  } else if (kind == "circle") {
+    t.kind = TrajectoryKind::Circle;
+    t.radius_m = r.number("trajectory.radius_m", t.radius_m);
+    require(r, "trajectory.radius_m", t.radius_m >= 0 && t.radius_m <= 1000, ">= 0 and <= 1000 (m)",
+            t.radius_m);
+    t.period_s = r.number("trajectory.period_s", t.period_s);
+    require(r, "trajectory.period_s", t.period_s > 0, "> 0 (s)", t.period_s);
+    t.heading_amp_deg = r.number("trajectory.heading_amp_deg", t.heading_amp_deg);
+    require(r, "trajectory.heading_amp_deg", t.heading_amp_deg >= 0 && t.heading_amp_deg <= 360,
+            ">= 0 and <= 360 (deg)", t.heading_amp_deg);
+    t.heading_period_s = r.number("trajectory.heading_period_s", t.heading_period_s);
+    require(r, "trajectory.heading_period_s", t.heading_period_s > 0, "> 0 (s)",
+            t.heading_period_s);
+  } else {
+    t.kind = TrajectoryKind::Waypoints;
+    if (!r.has("trajectory.waypoints_csv")) {
+      r.fail("trajectory.kind",
+             "trajectory.kind = \"waypoints\" needs trajectory.waypoints_csv (a CSV path)");
+    }
+    std::string csv = r.string("trajectory.waypoints_csv", "");
+    if (csv.empty()) r.fail("trajectory.waypoints_csv", "trajectory.waypoints_csv is empty");
+    std::filesystem::path path(csv);
+    if (path.is_relative()) {
+      const std::filesystem::path dir = std::filesystem::path(origin).parent_path();
+      if (!dir.empty()) path = dir / path;
+    }
+    t.waypoints_csv = path.string();
+    try {
+      load_waypoints(t);
+    } catch (const std::exception& e) {
+      r.fail("trajectory.waypoints_csv", std::string("waypoints: ") + e.what());
+    }
+  }
+}
+
+void read_vibration(const Reader& r, VibrationParams& v) {
+  v.roll_amp_deg = r.number("vibration.roll_amp_deg", v.roll_amp_deg);
+  require(r, "vibration.roll_amp_deg", v.roll_amp_deg >= 0 && v.roll_amp_deg <= 90,
+          ">= 0 and <= 90 (deg)", v.roll_amp_deg);
+  v.pitch_amp_deg = r.number("vibration.pitch_amp_deg", v.pitch_amp_deg);
+  require(r, "vibration.pitch_amp_deg", v.pitch_amp_deg >= 0 && v.pitch_amp_deg <= 90,
+          ">= 0 and <= 90 (deg)", v.pitch_amp_deg);
+  v.freq_hz = r.number("vibration.freq_hz", v.freq_hz);
+  require(r, "vibration.freq_hz", v.freq_hz > 0 && v.freq_hz < 500, "> 0 and < 500 (Hz)",
+          v.freq_hz);
+  v.jitter_deg = r.number("vibration.jitter_deg", v.jitter_deg);
+  require(r, "vibration.jitter_deg", v.jitter_deg >= 0 && v.jitter_deg <= 90,
+          ">= 0 and <= 90 (deg)", v.jitter_deg);
+}
+
+// The chain's physical parameters; their ranges are the blocks' own (checked when the chain is
+// constructed in validation).
+void read_chain(const Reader& r, ChainParams& c) {
+  c.tia.rf_ohm = r.number("chain.tia.rf_kohm", c.tia.rf_ohm * 1e-3) * 1e3;
+  c.tia.cf_farad = r.number("chain.tia.cf_pf", c.tia.cf_farad * 1e12) * 1e-12;
+  c.tia.hp_hz = r.number("chain.tia.hp_hz", c.tia.hp_hz);
+  c.tia.rail_v = r.number("chain.tia.rail_v", c.tia.rail_v);
+  c.bandpass.q = r.number("chain.bandpass.q", c.bandpass.q);
+  c.bandpass.gain = r.number("chain.bandpass.gain", c.bandpass.gain);
+  c.bandpass.rail_v = r.number("chain.bandpass.rail_v", c.bandpass.rail_v);
+  c.pll.fn_hz = r.number("chain.pll.fn_hz", c.pll.fn_hz);
+  c.pll.zeta = r.number("chain.pll.zeta", c.pll.zeta);
+  c.pll.tuning_range = r.number("chain.pll.tuning_range", c.pll.tuning_range);
+  c.pll.ripple_pole_hz = r.number("chain.pll.ripple_pole_hz", c.pll.ripple_pole_hz);
+  c.pll.lock_tau_s = r.number("chain.pll.lock_tau_ms", c.pll.lock_tau_s * 1e3) * 1e-3;
+  c.pll.lock_assert = r.number("chain.pll.lock_assert", c.pll.lock_assert);
+  c.pll.lock_deassert = r.number("chain.pll.lock_deassert", c.pll.lock_deassert);
+  c.pll.hysteresis_v = r.number("chain.pll.hysteresis_v", c.pll.hysteresis_v);
+  c.lockin.lpf_hz = r.number("chain.lockin.lpf_hz", c.lockin.lpf_hz);
+  c.lockin.gain = r.number("chain.lockin.gain", c.lockin.gain);
+  c.lockin.rail_lo_v = r.number("chain.lockin.rail_lo_v", c.lockin.rail_lo_v);
+  c.lockin.rail_hi_v = r.number("chain.lockin.rail_hi_v", c.lockin.rail_hi_v);
+  const std::string mixer =
+      r.choice("chain.lockin.mixer", "square", {"square", "square_sampled", "sine"});
+  c.lockin.mixer = mixer == "sine"             ? MixerKind::Sine
+                   : mixer == "square_sampled" ? MixerKind::SquareSampled
+                                               : MixerKind::Square;
+  c.adc.vref_v = r.number("chain.adc.vref_v", c.adc.vref_v);
+  c.adc.offset_lsb = r.number("chain.adc.offset_lsb", c.adc.offset_lsb);
+  c.adc.gain_error = r.number("chain.adc.gain_error", c.adc.gain_error);
+  c.adc.noise_lsb = r.number("chain.adc.noise_lsb", c.adc.noise_lsb);
+  c.synth.noise.enabled = r.boolean("chain.noise.enabled", c.synth.noise.enabled);
+  c.synth.noise.temperature_k = r.number("chain.noise.temperature_k", c.synth.noise.temperature_k);
+  c.synth.noise.amp_floor_pa_rthz =
+      r.number("chain.noise.amp_floor_pa_rthz", c.synth.noise.amp_floor_pa_rthz);
+}
+
+bool valid_name(const std::string& n) {
+  if (n.empty() || n.size() > 100 || n == "." || n == "..") return false;
+  for (char ch : n) {
+    const bool ok = (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') ||
+                    (ch >= '0' && ch <= '9') || ch == '_' || ch == '-' || ch == '.';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+uint64_t world_seed_of(uint64_t seed) {
+  uint64_t x = seed ^ 0x776F726C64ull;  // "world"
+  return prng::splitmix64(x);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+const std::vector<ScenarioKeyInfo>& scenario_key_info() {
+  static const std::vector<ScenarioKeyInfo> v = [] {
+    std::vector<ScenarioKeyInfo> out;
+    for (const KeyDef& k : kKeys) out.push_back({k.key, k.type, k.unit, k.def, k.meaning});
+    return out;
+  }();
+  return v;
+}
+
+const std::vector<std::string>& scenario_keys() {
+  static const std::vector<std::string> v = [] {
+    std::vector<std::string> out;
+    for (const KeyDef& k : kKeys) {
+      const std::string key = k.key;
+      if (key.rfind("led.N.", 0) == 0) {
+        for (int i = 0; i < kNumCarriers; ++i) out.push_back(expand_led(key, i));
+      } else {
+        out.push_back(key);
+      }
+    }
+    return out;
+  }();
+  return v;
+}
+
+double absent_carrier_hz(double first_hz) {
+  for (double f : {11000.0, 17000.0, 5000.0}) {
+    if (std::fabs(f - first_hz) >= 2000.0) return f;
+  }
+  return 11000.0;  // not reached: the three candidates are 6 kHz apart
+}
+
+ChainParams chain_params(const Scenario& s) {
+  ChainParams c = s.chain;
+  for (int k = 0; k < kNumCarriers; ++k) {
+    const LedParams& led = s.world.led[k];
+    c.nominal_hz[k] = led.frequency_hz;
+    const double actual_mhz = led.frequency_hz * 1000.0 * (1.0 + led.offset_ppm * 1e-6);
+    c.synth.led[k].freq_mhz =
+        actual_mhz > 0 ? static_cast<uint64_t>(std::llround(actual_mhz)) : uint64_t{0};
+    c.synth.led[k].area_sampled = true;
+  }
+  c.synth.flicker = s.world.ambient.flicker;
+  c.synth.ballast = s.world.ambient.ballast;
+  c.synth.pwm = s.world.ambient.pwm;
+  c.synth.dark_pa = static_cast<int32_t>(std::llround(s.world.sensor.dark_current_a * 1e12));
+  c.synth.noise.seed = s.seed;
+  c.adc.seed = s.seed;  // Xoshiro256ss(seed, 3): streams 0..2 are the photodiodes' noise
+  c.adc.stream = kNumPhotodiodes;
+  return c;
+}
+
+Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
+                        const std::vector<std::string>& overrides) {
+  Scenario s;
+  s.source_toml = toml_text;
+
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, origin);
+  } catch (const toml::parse_error& e) {
+    throw ScenarioError(pos_string(origin, e.source().begin) +
+                        ": TOML syntax error: " + std::string(e.description()));
+  }
+
+  std::map<std::string, std::string> overridden;
+  for (const auto& o : overrides) apply_override(root, o, overridden);
+
+  Reader r(origin, root, overridden);
+  r.check_keys();
+  check_table_types(r, root);
+
+  // [scenario]
+  std::string stem = std::filesystem::path(origin).stem().string();
+  if (!valid_name(stem)) stem = "scenario";
+  s.name = r.string("scenario.name", stem);
+  if (!valid_name(s.name)) {
+    r.fail("scenario.name", "scenario.name \"" + s.name +
+                                "\" must be 1 to 100 letters, digits, '_', '-' or '.' (it names "
+                                "the vector set's folder)");
+  }
+  s.description = r.string("scenario.description", "");
+  s.duration_s = r.number("scenario.duration_s", s.duration_s);
+  require(r, "scenario.duration_s", s.duration_s > 0 && s.duration_s <= 600, "> 0 and <= 600 (s)",
+          s.duration_s);
+  const int64_t seed = r.integer("scenario.seed", 1);
+  require(r, "scenario.seed", seed >= 0, ">= 0", static_cast<double>(seed));
+  s.seed = static_cast<uint64_t>(seed);
+
+  read_sensor(r, s.world.sensor);
+
+  // [[led]]
+  const toml::node* leds = r.find("led");
+  const size_t n_led = leds == nullptr ? 0 : leds->as_array()->size();
+  if (n_led == 0) {
+    throw ScenarioError(origin + ": a scenario needs one or two [[led]] tables, found none");
+  }
+  if (n_led > static_cast<size_t>(kNumCarriers)) {
+    r.fail("led", "more than two [[led]] tables (" + std::to_string(n_led) +
+                      "): the receiver demodulates two carriers");
+  }
+  for (size_t i = 0; i < n_led; ++i) read_led(r, static_cast<int>(i), s.world.led[i]);
+  if (n_led == 1) {
+    s.world.led[1] = s.world.led[0];  // same geometry, never lit
+    s.world.led[1].frequency_hz = absent_carrier_hz(s.world.led[0].frequency_hz);
+    s.world.led[1].offset_ppm = 0;
+    s.world.led[1].lit = false;
+  } else if (s.world.led[0].frequency_hz == s.world.led[1].frequency_hz) {
+    r.fail("led.1.frequency_hz", "led.0 and led.1 have the same nominal frequency (" +
+                                     fmt(s.world.led[0].frequency_hz) +
+                                     " Hz): each carrier needs its own");
+  }
+
+  read_ambient(r, s.world.ambient);
+  read_trajectory(r, s.world.trajectory, origin);
+  read_vibration(r, s.world.vibration);
+  s.world.seed = world_seed_of(s.seed);
+
+  s.chain = ChainParams::xy_table();
+  read_chain(r, s.chain);
+  s.chain = chain_params(s);
+
+  // The blocks' own checks: construct the world and the chain once.
+  try {
+    const World w(s.world, s.duration_s);
+    (void)w;
+  } catch (const std::exception& e) {
+    throw ScenarioError(origin + ": world: " + e.what());
+  }
+  try {
+    const Chain c(s.chain);
+    (void)c;
+  } catch (const std::exception& e) {
+    throw ScenarioError(origin + ": chain: " + e.what());
+  }
+  return s;
+}
+
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ScenarioError(path + ": is a folder, not a scenario file (expected a .toml file)");
+  }
+  std::ifstream f(path, std::ios::binary);
+  if (!f) {
+    throw ScenarioError(path + ": cannot open the scenario file (" +
+                        (std::filesystem::exists(path, ec) ? std::string("not readable")
+                                                           : std::string("no such file")) +
+                        ")");
+  }
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  if (f.bad()) throw ScenarioError(path + ": read error");
+  return parse_scenario(ss.str(), path, overrides);
+}
+
+}  // namespace hc::sim
