@@ -14,9 +14,6 @@
 
 namespace hc::sim {
 
-// sim/world.cpp: the tabulated stand-in for the paper's Fig. 3 measured curve (FWHM 120 deg).
-std::vector<std::pair<double, double>> fig3_sensitivity_table();
-
 namespace {
 
 // ---------------------------------------------------------------------------------------------
@@ -84,6 +81,8 @@ const KeyDef kKeys[] = {
      "static position / raster centre / circle centre (all kinds but waypoints)"},
     {"trajectory.boresight", "[x, y, z]", "-", "[0, 0, 1]",
      "where the sensor looks at zero heading, roll and pitch (any length > 0)"},
+    {"trajectory.heading_deg", "number", "deg", "0",
+     "constant heading (rotation about the boresight), added to the kind's own heading"},
     {"trajectory.width_x_m", "number", "m", "0.6", "raster: row length along x, >= 0"},
     {"trajectory.width_y_m", "number", "m", "0.4", "raster: extent in y over the rows, >= 0"},
     {"trajectory.rows", "integer", "-", "5", "raster: number of rows, 1 .. 10000"},
@@ -96,11 +95,13 @@ const KeyDef kKeys[] = {
     {"trajectory.waypoints_csv", "string", "path", "required for waypoints",
      "waypoints: CSV with header t_s,x_m,y_m,z_m,heading_deg, relative to the scenario file"},
 
-    {"vibration.roll_amp_deg", "number", "deg", "0", "sinusoidal roll amplitude, >= 0"},
-    {"vibration.pitch_amp_deg", "number", "deg", "0", "sinusoidal pitch amplitude, >= 0"},
-    {"vibration.freq_hz", "number", "Hz", "8", "frequency of the roll/pitch sinusoid, > 0"},
+    {"vibration.roll_amp_deg", "number", "deg", "0", "sinusoidal roll amplitude, 0 .. 45"},
+    {"vibration.pitch_amp_deg", "number", "deg", "0",
+     "sinusoidal pitch amplitude (cosine phase), 0 .. 45"},
+    {"vibration.freq_hz", "number", "Hz", "8",
+     "frequency of the roll/pitch sinusoid, 0 < f <= 500"},
     {"vibration.jitter_deg", "number", "deg", "0",
-     "rms of a white roll/pitch jitter resampled every 1 ms, >= 0"},
+     "rms of a white roll/pitch jitter resampled every 1 ms, 0 .. 10"},
 
     {"chain.tia.rf_kohm", "number", "kOhm", "100", "TIA feedback resistor"},
     {"chain.tia.cf_pf", "number", "pF", "10", "TIA feedback capacitor"},
@@ -750,6 +751,9 @@ void read_trajectory(const Reader& r, TrajectoryParams& t, const std::string& or
   }
   t.center = r.vec3("trajectory.center_m", t.center);
   t.boresight = r.vec3("trajectory.boresight", t.boresight);
+  t.heading_deg = r.number("trajectory.heading_deg", t.heading_deg);
+  require(r, "trajectory.heading_deg", std::fabs(t.heading_deg) <= 360, "within +-360 (deg)",
+          t.heading_deg);
   if (!(t.boresight.norm() > 1e-12)) {
     r.fail("trajectory.boresight", "trajectory.boresight must not be [0, 0, 0]");
   }
@@ -807,17 +811,17 @@ void read_trajectory(const Reader& r, TrajectoryParams& t, const std::string& or
 
 void read_vibration(const Reader& r, VibrationParams& v) {
   v.roll_amp_deg = r.number("vibration.roll_amp_deg", v.roll_amp_deg);
-  require(r, "vibration.roll_amp_deg", v.roll_amp_deg >= 0 && v.roll_amp_deg <= 90,
-          ">= 0 and <= 90 (deg)", v.roll_amp_deg);
+  require(r, "vibration.roll_amp_deg", v.roll_amp_deg >= 0 && v.roll_amp_deg <= 45,
+          ">= 0 and <= 45 (deg)", v.roll_amp_deg);
   v.pitch_amp_deg = r.number("vibration.pitch_amp_deg", v.pitch_amp_deg);
-  require(r, "vibration.pitch_amp_deg", v.pitch_amp_deg >= 0 && v.pitch_amp_deg <= 90,
-          ">= 0 and <= 90 (deg)", v.pitch_amp_deg);
+  require(r, "vibration.pitch_amp_deg", v.pitch_amp_deg >= 0 && v.pitch_amp_deg <= 45,
+          ">= 0 and <= 45 (deg)", v.pitch_amp_deg);
   v.freq_hz = r.number("vibration.freq_hz", v.freq_hz);
-  require(r, "vibration.freq_hz", v.freq_hz > 0 && v.freq_hz < 500, "> 0 and < 500 (Hz)",
+  require(r, "vibration.freq_hz", v.freq_hz > 0 && v.freq_hz <= 500, "> 0 and <= 500 (Hz)",
           v.freq_hz);
   v.jitter_deg = r.number("vibration.jitter_deg", v.jitter_deg);
-  require(r, "vibration.jitter_deg", v.jitter_deg >= 0 && v.jitter_deg <= 90,
-          ">= 0 and <= 90 (deg)", v.jitter_deg);
+  require(r, "vibration.jitter_deg", v.jitter_deg >= 0 && v.jitter_deg <= 10,
+          ">= 0 and <= 10 (deg)", v.jitter_deg);
 }
 
 // The chain's physical parameters; their ranges are the blocks' own (checked when the chain is

@@ -238,9 +238,9 @@ TEST(ScenarioTest, MalformedTomlNamesFileLineAndColumn) {
 
 TEST(ScenarioTest, UnknownKeySuggestsTheClosestKnownKey) {
   const std::string e = error_of(kMinimal + "[chain.lockin]\ngain = 50\nlpf_hs = 100\n");
-  EXPECT_CONTAINS(
-      e, "t.toml:7:1: unknown key 'chain.lockin.lpf_hs' at line 7: did you mean "
-         "'chain.lockin.lpf_hz'?");
+  EXPECT_CONTAINS(e,
+                  "t.toml:7:1: unknown key 'chain.lockin.lpf_hs' at line 7: did you mean "
+                  "'chain.lockin.lpf_hz'?");
 }
 
 TEST(ScenarioTest, UnknownKeyInTheWrongTableSuggestsWhereItBelongs) {
