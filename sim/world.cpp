@@ -409,7 +409,10 @@ World::World(const WorldParams& p, double duration_s) : p_(p), duration_s_(durat
     if (!l.lit) continue;
     const std::string n = "led[" + std::to_string(k) + "]";
     bool seen = false;
-    for (size_t i = 0; i <= steps + 1; ++i) {
+    // t = 0, 10 ms, ... and the end of the run if it falls between two of those.
+    const bool end_extra = duration_s_ > static_cast<double>(steps) * kCheckStepS + 1e-9;
+    const size_t samples = steps + 1 + (end_extra ? 1 : 0);
+    for (size_t i = 0; i < samples; ++i) {
       const double ts = i <= steps ? static_cast<double>(i) * kCheckStepS : duration_s_;
       const Pose pose = pose_at(ts);
       const double d = (l.position - pose.position).norm();
@@ -431,12 +434,12 @@ World::World(const WorldParams& p, double duration_s) : p_(p), duration_s_(durat
       const double emit = std::acos(std::clamp((-u).dot(l.axis.normalized()), -1.0, 1.0)) / kDeg;
       throw std::invalid_argument(
           "world." + n + " is behind the sensor for the whole run: no photodiode sees it at any " +
-          "of the " + std::to_string(steps + 2) + " instants sampled every " +
-          num(kCheckStepS * 1000) + " ms (at t = 0 it is " + num(off) +
-          " deg off the boresight and the sensor is " + num(emit) +
-          " deg off the LED's emission axis; each must be < 90 deg, the photodiodes seeing up " +
-          "to 125 deg off the boresight). Move the LED (" + n + ".position " + vec(l.position) +
-          ", .axis " + vec(l.axis) + "), turn the sensor " + "(trajectory.boresight), or set " + n +
+          "of the " + std::to_string(samples) + " instants sampled every " +
+          num(kCheckStepS * 1000) + " ms (at t = 0 the LED is " + num(off) +
+          " deg off the boresight, where the photodiodes see up to about 125 deg, and the " +
+          "sensor is " + num(emit) + " deg off the LED's emission axis, which must be below 90 " +
+          "deg). Move the LED (world." + n + ".position " + vec(l.position) + ", .axis " +
+          vec(l.axis) + "), turn the sensor (world.trajectory.boresight), or set world." + n +
           ".lit = false");
     }
   }

@@ -97,11 +97,11 @@ std::string runtime_error_of(const std::function<void()>& f) {
 TEST(OpticsTest, PhotodiodeAxesAre120DegApartAroundTheBoresightTilted35DegAnyTwo60DegApart) {
   const auto a = hc::sim::photodiode_axes();
   const Eigen::Vector3d z(0, 0, 1);
-  for (int i = 0; i < 3; ++i) {
+  for (size_t i = 0; i < 3; ++i) {
     // Tilt acos(sqrt(2/3)) = 35.264 deg; tolerance: double rounding of acos.
     EXPECT_NEAR(std::acos(a[i].dot(z)) / kDeg, 35.26438968, 1e-7) << i;
     EXPECT_NEAR(a[i].norm(), 1.0, 1e-15);
-    for (int j = i + 1; j < 3; ++j) {
+    for (size_t j = i + 1; j < 3; ++j) {
       EXPECT_NEAR(std::acos(a[i].dot(a[j])) / kDeg, 60.0, 1e-9) << i << " " << j;
       const Eigen::Vector2d pi(a[i].x(), a[i].y()), pj(a[j].x(), a[j].y());
       EXPECT_NEAR(std::acos(pi.normalized().dot(pj.normalized())) / kDeg, 120.0, 1e-9);
@@ -196,7 +196,7 @@ TEST(SensitivityTest, TableSensitivityIsWhatThePhotocurrentsUse) {
   const auto tab_i = currents(Pose(), {0, 0, 2}, s);
   // On the boresight every photodiode is 35.26 deg off axis: table 0.89 - 0.10 * 0.5264.
   const double expect = 0.89 - 0.10 * (35.26438968 - 30) / 10;
-  for (int k = 0; k < 3; ++k)
+  for (size_t k = 0; k < 3; ++k)
     EXPECT_NEAR(tab_i[k] / cos_i[k], expect / std::sqrt(2.0 / 3.0), 1e-9) << k;
 }
 
@@ -207,7 +207,7 @@ TEST(WorldTest, DoublingTheDistanceQuartersTheCurrent) {
   for (const Eigen::Vector3d& dir : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.3, -0.2, 1)}) {
     const auto near = currents(Pose(), 1.0 * dir);
     const auto far = currents(Pose(), 2.0 * dir);
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(far[k] / near[k], 0.25, 1e-12) << k;
+    for (size_t k = 0; k < 3; ++k) EXPECT_NEAR(far[k] / near[k], 0.25, 1e-12) << k;
   }
 }
 
@@ -301,11 +301,11 @@ TEST(WorldTest, CurrentsClampAtTheSynthesisLimit) {
 TEST(WorldTest, LedOutsideTheFieldOfViewGivesZero) {
   // Below the horizon of an up-looking sensor, more than 125 deg off the boresight.
   const auto i = currents(Pose(), {0, 0, -1});
-  for (int k = 0; k < 3; ++k) EXPECT_EQ(i[k], 0.0) << k;
+  for (size_t k = 0; k < 3; ++k) EXPECT_EQ(i[k], 0.0) << k;
   LedParams l;
   l.lit = false;
   const auto off = led_photocurrents(Pose(), l, SensorParams());
-  for (int k = 0; k < 3; ++k) EXPECT_EQ(off[k], 0.0) << k;
+  for (size_t k = 0; k < 3; ++k) EXPECT_EQ(off[k], 0.0) << k;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -682,7 +682,8 @@ TEST(ValidationTest, LedBehindTheSensorForTheWholeRunIsRejected) {
   p.led[1].axis = {0, 0, 1};
   const std::string m = world_error(p, 5);
   EXPECT_NE(m.find("world.led[1] is behind the sensor for the whole run"), std::string::npos) << m;
-  EXPECT_NE(m.find("180 deg off the boresight"), std::string::npos) << m;
+  EXPECT_NE(m.find("the LED is 180 deg off the boresight"), std::string::npos) << m;
+  EXPECT_NE(m.find("501 instants sampled every 10 ms"), std::string::npos) << m;
 }
 
 TEST(ValidationTest, LedEmittingAwayFromTheSensorForTheWholeRunIsRejected) {
