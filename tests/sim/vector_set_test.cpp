@@ -355,20 +355,47 @@ TEST_F(VectorSetTest, SixtyThousandRowsLoadWellUnder100Ms) {
               slurp(file("adc.csv")).size(), ms);
 }
 
-TEST_F(VectorSetTest, NumpyLoadsAStreamWithLoadtxt) {
-  if (std::system("python3 -c 'import numpy' >/dev/null 2>&1") != 0) {
-    GTEST_SKIP() << "python3 with numpy is not installed";
+// The first Python interpreter that has numpy ("" if none).
+std::string python_with_numpy() {
+  for (const char* py : {"python3", "/usr/bin/python3"}) {
+    const std::string cmd = std::string(py) + " -c 'import numpy' >/dev/null 2>&1";
+    if (std::system(cmd.c_str()) == 0) return py;
   }
+  return "";
+}
+
+// The loader of docs/vectors.md ("Loading with numpy"), run on a set written here.
+TEST_F(VectorSetTest, NumpyAloneLoadsASetAsDocumented) {
+  const std::string py = python_with_numpy();
+  if (py.empty()) GTEST_SKIP() << "no python3 with numpy (Debian: python3-numpy)";
   write_set(dir_);
   const std::string script =
-      "import numpy as np, sys\n"
-      "a = np.loadtxt(sys.argv[1] + '/adc.csv', delimiter=',', skiprows=1, dtype=np.int64)\n"
-      "p = np.loadtxt(sys.argv[1] + '/pll.csv', delimiter=',', skiprows=1, dtype=np.int64)\n"
-      "ok = a.shape == (40, 4) and a[13, 3] == 103 and p[0, 1] == -2**63 and p[1, 1] == 2**63 - 1\n"
-      "sys.exit(0 if ok else 1)\n";
-  const std::string py = (base_ / "check.py").string();
-  spit(py, script);
-  EXPECT_EQ(std::system(("python3 " + py + " " + dir_).c_str()), 0);
+      "import hashlib, json, os, sys\n"
+      "import numpy as np\n"
+      "def load_set(d):\n"
+      "    with open(os.path.join(d, 'manifest.json')) as f:\n"
+      "        m = json.load(f)\n"
+      "    if m.get('format_version') != 1:\n"
+      "        raise ValueError('unsupported format version')\n"
+      "    streams = {}\n"
+      "    for name, e in m['files'].items():\n"
+      "        path = os.path.join(d, e['file'])\n"
+      "        with open(path, 'rb') as f:\n"
+      "            if hashlib.sha256(f.read()).hexdigest() != e['sha256']:\n"
+      "                raise ValueError(path + ' was changed after generation')\n"
+      "        a = np.loadtxt(path, delimiter=',', skiprows=1, dtype=np.int64, ndmin=2)\n"
+      "        a = a.reshape(e['rows'], len(e['columns']))\n"
+      "        streams[name] = {c: a[:, i] for i, c in enumerate(e['columns'])}\n"
+      "    return m, streams\n"
+      "m, s = load_set(sys.argv[1])\n"
+      "adc, pll = s['adc'], s['pll']\n"
+      "ok = (len(adc['code']) == 40 and adc['code'][13] == 103 and adc['sample'][13] == 156\n"
+      "      and pll['freq_word'][0] == -2**63 and pll['freq_word'][1] == 2**63 - 1\n"
+      "      and m['generator']['name'] == 'test')\n"
+      "sys.exit(0 if ok else 3)\n";
+  const std::string file_py = (base_ / "load.py").string();
+  spit(file_py, script);
+  EXPECT_EQ(std::system((py + " " + file_py + " " + dir_).c_str()), 0);
 }
 
 // ---------------------------------------------------------------------------------------------
