@@ -14,7 +14,10 @@ option(HC_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 # Warnings for project targets only (third-party headers come in as SYSTEM).
 add_library(hc_warnings INTERFACE)
 target_compile_options(hc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wconversion -Wshadow
-                                             $<$<BOOL:${HC_WERROR}>:-Werror>)
+                                             $<$<BOOL:${HC_WERROR}>:-Werror>
+                                             # g++ 12 at -O3 warns falsely inside libstdc++'s
+                                             # std::string (GCC bug 105651)
+                                             $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 if(HC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

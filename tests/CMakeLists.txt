@@ -24,3 +24,25 @@ if(HC_AVR_GXX)
 else()
   message(WARNING "avr-g++ not found: the AVR build check of the shared primitives is skipped (run tools/setup.sh)")
 endif()
+
+# The committed vector suite (label vectors): every set under vectors/sets/ verified bit for bit
+# by the hypercube program of this build (so CI runs it from the g++ and the clang++ build).
+file(GLOB HC_VECTOR_MANIFESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/vectors/sets/*/manifest.json)
+foreach(manifest IN LISTS HC_VECTOR_MANIFESTS)
+  get_filename_component(dir ${manifest} DIRECTORY)
+  get_filename_component(name ${dir} NAME)
+  add_test(NAME vectors.verify.${name} COMMAND hypercube verify --quiet ${dir})
+  set_tests_properties(vectors.verify.${name} PROPERTIES LABELS vectors TIMEOUT 300)
+endforeach()
+# One set regenerated from its scenario must come out byte for byte identical.
+if(EXISTS ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table/manifest.json)
+  add_test(NAME vectors.regenerate.xy_table
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vectors/regenerate_check.sh $<TARGET_FILE:hypercube>
+                   ${PROJECT_SOURCE_DIR}/vectors/scenarios/xy_table.toml
+                   ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table ${CMAKE_CURRENT_BINARY_DIR}/regen)
+  set_tests_properties(vectors.regenerate.xy_table PROPERTIES LABELS vectors TIMEOUT 300)
+endif()
+
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND NOT HC_SANITIZE)
+  add_subdirectory(fuzz)
+endif()

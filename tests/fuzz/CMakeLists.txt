@@ -1,0 +1,27 @@
+# libFuzzer targets for the parsers (clang++ only). CTest runs each for a short smoke run
+# (label fuzz); for a real campaign run the binary by hand, e.g.
+#   build/clang/tests/fuzz/scenario_fuzz -max_total_time=600 tests/fuzz/corpus/scenario
+file(GLOB HC_FUZZ_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/dsp/*.cpp
+     ${PROJECT_SOURCE_DIR}/sim/*.cpp)
+set(HC_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g -O1)
+foreach(target scenario csv)
+  set(src ${CMAKE_CURRENT_SOURCE_DIR}/${target}_fuzz.cpp)
+  if(NOT EXISTS ${src})
+    continue()
+  endif()
+  # The libraries' sources are compiled into the target so that libFuzzer sees their coverage.
+  add_executable(${target}_fuzz ${src} ${HC_FUZZ_LIB_SOURCES})
+  target_include_directories(${target}_fuzz PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_options(${target}_fuzz PRIVATE ${HC_FUZZ_FLAGS})
+  target_link_options(${target}_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${target}_fuzz PRIVATE Eigen3::Eigen PkgConfig::FFTW3
+                        nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus OpenSSL::Crypto)
+  # Smoke mode: 20 s from the committed corpus; new inputs go to a scratch folder, not the tree.
+  add_test(NAME fuzz.${target}
+           COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
+                   $<TARGET_FILE:${target}_fuzz> -max_total_time=20 -timeout=10 -rss_limit_mb=2048
+                   ${CMAKE_CURRENT_BINARY_DIR}/corpus_${target}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
+  set_tests_properties(fuzz.${target} PROPERTIES LABELS fuzz TIMEOUT 120)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/corpus_${target})
+endforeach()

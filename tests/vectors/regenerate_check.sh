@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Regenerates a committed vector set from its scenario and compares every file byte for byte.
+#   regenerate_check.sh HYPERCUBE SCENARIO.toml COMMITTED_SET SCRATCH_DIR
+set -euo pipefail
+hc=$1 scenario=$2 committed=$3 scratch=$4
+rm -rf "$scratch"
+mkdir -p "$scratch"
+"$hc" gen --quiet "$scenario" -o "$scratch/set"
+if diff -r "$committed" "$scratch/set"; then
+  echo "regenerate: $(basename "$committed") is byte for byte identical"
+else
+  echo "regenerate: $(basename "$committed") differs from a fresh generation of $scenario" >&2
+  exit 1
+fi
