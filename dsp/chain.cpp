@@ -198,6 +198,17 @@ void Chain::run_frame(const PointSource& src, ChainFrame& out) {
   ++frames_;
 }
 
+void Chain::block_digests(uint64_t out[kChainBlocks]) const {
+  Digest d[kChainBlocks];
+  synth_.digest(d[0]);
+  for (const auto& t : tia_) t.digest(d[1]);
+  for (const auto& b : bp_) b.digest(d[2]);
+  for (const auto& q : pll_) q.digest(d[3]);
+  for (const auto& l : lockin_) l.digest(d[4]);
+  adc_.digest(d[5]);
+  for (int k = 0; k < kChainBlocks; ++k) out[k] = d[k].value();
+}
+
 void Chain::digest(Digest& d) const {
   d.u64(n_);
   synth_.digest(d);

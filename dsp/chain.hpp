@@ -82,6 +82,10 @@ struct ChainFrame {
 // Envelope point j (1 kHz) on demand.
 typedef std::function<SynthesisPoint(uint64_t j)> PointSource;
 
+static const int kChainBlocks = 6;
+static const char* const kChainBlockNames[kChainBlocks] = {"synthesis", "tia",    "bandpass",
+                                                           "pll",       "lockin", "adc"};
+
 // p with its derived fields filled in: the synthesis's thermal-noise Rf is the TIA's Rf.
 ChainParams resolved(const ChainParams& p);
 
@@ -92,6 +96,9 @@ class Chain {
   // Runs one frame; `out` is overwritten (its vectors keep their capacity).
   void run_frame(const PointSource& src, ChainFrame& out);
   void digest(Digest& d) const;
+  // State digests of each block group, in the order of kChainBlockNames: synthesis, tia,
+  // bandpass, pll, lockin, adc (checkpoints of a vector set's digests stream).
+  void block_digests(uint64_t out[6]) const;
   const ChainParams& params() const { return p_; }
   const AdcSchedule& schedule() const { return adc_.schedule(); }
 
