@@ -284,6 +284,114 @@ std::vector<std::string> split_dots(const std::string& k) {
   return out;
 }
 
+// Inputs that reach undefined behaviour in toml++ 3.3, rejected as syntax errors before it sees
+// them (both found by tests/fuzz/scenario_fuzz.cpp): (1) its table-header parser asserts (debug
+// builds) or assumes (release builds) that the key starts with a bare-key character or a quote,
+// which "[ #", "[[[1]]]" or "[\n" break (fixed upstream after 3.3); (2) non-ASCII characters
+// outside strings and comments (invalid TOML anyway), see below; (3) "[}" and ",}". It follows
+// strings, comments and array brackets so that only a '[' at the start of a line outside any value
+// opens a table header.
+void check_table_headers(const std::string& text, const std::string& origin) {
+  const size_t n = text.size();
+  auto bare_or_quote = [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '-' || c == '"' || c == '\'' || c == ']';
+  };
+  size_t i = 0, line = 1, line_start = 0;
+  int depth = 0;
+  bool at_start = true, in_header = false;
+  char prev = 0;  // the last significant character outside comments ('"' for a string)
+  while (i < n) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      line_start = ++i;
+      at_start = true;
+      in_header = false;
+      continue;
+    }
+    if (at_start && (c == ' ' || c == '\t')) {
+      ++i;
+      continue;
+    }
+    if (static_cast<unsigned char>(c) >= 0x80) {
+      // Outside strings and comments TOML is ASCII; toml++ 3.3's whitespace classifier reaches
+      // __builtin_unreachable for some non-ASCII code points (U+00A1.., U+FB26..), so stop here.
+      if (i == 0 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) {  // a UTF-8 byte-order mark
+        i = 3;
+        continue;
+      }
+      throw ScenarioError(origin + ":" + std::to_string(line) + ":" +
+                          std::to_string(i - line_start + 1) +
+                          ": TOML syntax error: a non-ASCII character outside a string or "
+                          "comment (byte " +
+                          std::to_string(static_cast<unsigned char>(c)) + ")");
+    }
+    const bool was_start = at_start;
+    at_start = false;
+    if (c == '#') {
+      while (i < n && text[i] != '\n') ++i;
+      continue;
+    }
+    // (3) toml++ 3.3's array parser asserts/assumes that no '}' follows '[' or ','.
+    if (c == '}' && (prev == ',' || (prev == '[' && depth > 0))) {
+      throw ScenarioError(origin + ":" + std::to_string(line) + ":" +
+                          std::to_string(i - line_start + 1) +
+                          ": TOML syntax error: expected a value or ']', saw '}'");
+    }
+    prev = c == '\'' ? '"' : c;
+    if (c == '"' || c == '\'') {
+      const bool basic = c == '"';
+      if (text.compare(i, 3, std::string(3, c)) == 0) {  // multi-line string
+        i += 3;
+        while (i < n && text.compare(i, 3, std::string(3, c)) != 0) {
+          if (basic && text[i] == '\\') ++i;
+          if (i < n && text[i] == '\n') {
+            ++line;
+            line_start = i + 1;
+          }
+          ++i;
+        }
+        i += 3;
+        continue;
+      }
+      ++i;
+      while (i < n && text[i] != c && text[i] != '\n') {
+        if (basic && text[i] == '\\') ++i;
+        ++i;
+      }
+      if (i < n && text[i] == c) ++i;
+      continue;
+    }
+    if (c == '[' && was_start && depth == 0) {
+      size_t j = i + 1;
+      while (j < n && (text[j] == ' ' || text[j] == '\t')) ++j;
+      bool array_of_tables = false;
+      if (j == i + 1 && j < n && text[j] == '[') {
+        array_of_tables = true;
+        ++j;
+        while (j < n && (text[j] == ' ' || text[j] == '\t')) ++j;
+      }
+      // "[ [" (brackets not contiguous): toml++ reports it properly.
+      const bool spaced_brackets = !array_of_tables && j > i + 1 && j < n && text[j] == '[';
+      if (j < n && !spaced_brackets && !bare_or_quote(text[j])) {
+        const unsigned char bad = static_cast<unsigned char>(text[j]);
+        std::string saw = bad >= 0x20 && bad < 0x7F ? std::string("'") + text[j] + "'"
+                                                    : "byte " + std::to_string(bad);
+        throw ScenarioError(origin + ":" + std::to_string(line) + ":" +
+                            std::to_string(j - line_start + 1) +
+                            ": TOML syntax error: expected a table name after '[', saw " + saw);
+      }
+      in_header = true;  // to the end of the line: its brackets are not arrays
+      ++i;
+      continue;
+    }
+    if (c == '[' && !in_header) ++depth;
+    if (c == ']' && depth > 0 && !in_header) --depth;
+    ++i;
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Overrides: "key.path=value" applied to the parsed table before it is read.
 
@@ -304,9 +412,12 @@ void apply_override(toml::table& root, const std::string& text,
   bool ok = false;
   if (val.find_first_of("\r\n") == std::string::npos) {
     try {
+      check_table_headers("v = " + val, "--set");
       vt = toml::parse(std::string_view("v = " + val), std::string_view("--set"));
       ok = vt.size() == 1 && vt.contains("v");
     } catch (const toml::parse_error&) {
+      ok = false;
+    } catch (const ScenarioError&) {
       ok = false;
     }
   }
@@ -801,6 +912,13 @@ void read_trajectory(const Reader& r, TrajectoryParams& t, const std::string& or
       if (!dir.empty()) path = dir / path;
     }
     t.waypoints_csv = path.string();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) {
+      r.fail("trajectory.waypoints_csv",
+             "trajectory.waypoints_csv: '" + t.waypoints_csv + "' " +
+                 (std::filesystem::exists(path, ec) ? "is not a regular file" : "does not exist") +
+                 " (a relative path is taken from the scenario file's folder)");
+    }
     try {
       load_waypoints(t);
     } catch (const std::exception& e) {
@@ -937,6 +1055,7 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
   Scenario s;
   s.source_toml = toml_text;
 
+  check_table_headers(toml_text, origin);
   toml::table root;
   try {
     root = toml::parse(toml_text, origin);

@@ -236,6 +236,57 @@ TEST(ScenarioTest, MalformedTomlNamesFileLineAndColumn) {
   EXPECT_CONTAINS(e, "TOML syntax error");
 }
 
+TEST(ScenarioTest, TableHeaderWithoutANameIsASyntaxError) {
+  // Inputs that break a precondition of toml++ 3.3's table-header parser (found by fuzzing).
+  EXPECT_CONTAINS(error_of(kMinimal + "[ # comment\n"),
+                  "t.toml:5:3: TOML syntax error: expected a table name after '[', saw '#'");
+  EXPECT_CONTAINS(error_of("[[[1]]]\n"), "t.toml:1:3: TOML syntax error");
+  EXPECT_CONTAINS(error_of("[\nx = 1\n"), "t.toml:1:2: TOML syntax error");
+  EXPECT_CONTAINS(error_of("[[=\n"), "t.toml:1:3: TOML syntax error");
+  EXPECT_CONTAINS(error_of(kMinimal + "[[[led]]\n"), "t.toml:5:3: TOML syntax error");
+  EXPECT_CONTAINS(error_of("[ [led]]\n"), "t.toml:1:");
+}
+
+TEST(ScenarioTest, NonAsciiOutsideStringsIsASyntaxError) {
+  EXPECT_CONTAINS(error_of("[[le\xEF\xBB\xB7\nfrequency_hz = 1\n"),
+                  "t.toml:1:5: TOML syntax error: a non-ASCII character outside a string");
+  EXPECT_CONTAINS(error_of(kMinimal + "half_angle_deg = 60\xC2\xA1\n"), "t.toml:5:20:");
+  EXPECT_CONTAINS(error_of(kMinimal + "[sensor\xEF\xBB\xB7]\n"), "t.toml:5:8:");
+  // In strings and comments, and as a byte-order mark, UTF-8 is fine.
+  const Scenario s = parse_scenario(
+      "\xEF\xBB\xBF" + kMinimal + "# \xC2\xB1 0.3 m\n[scenario]\ndescription = \"\xC2\xB1\"\n",
+      "t.toml");
+  EXPECT_EQ(s.description, "\xC2\xB1");
+  // An override value that is not a TOML value becomes a string.
+  EXPECT_EQ(parse_scenario(kMinimal, "t.toml", {"scenario.description=\xC2\xB1 1 cm"}).description,
+            "\xC2\xB1 1 cm");
+}
+
+TEST(ScenarioTest, ClosingBraceWhereAnArrayValueBelongsIsASyntaxError) {
+  EXPECT_CONTAINS(error_of(kMinimal + "axis = [}\n"), "t.toml:5:9: TOML syntax error");
+  EXPECT_CONTAINS(error_of(kMinimal + "axis = [0, # c\n }\n"), "t.toml:6:2: TOML syntax error");
+  EXPECT_CONTAINS(error_of(kMinimal + "axis = [[[[}}\n"), "TOML syntax error");
+}
+
+TEST(ScenarioTest, ArrayContinuationLinesAreNotTableHeaders) {
+  const Scenario s = parse_scenario(kMinimal + R"(
+[sensor]
+sensitivity = "table"
+table = [
+  [0, 1.0],   # '[' in a comment
+  [
+    90, 0.0],
+]
+[scenario]
+description = """
+[ not a header
+"""
+)",
+                                    "t.toml");
+  EXPECT_EQ(s.world.sensor.table.size(), 2u);
+  EXPECT_EQ(s.description, "[ not a header\n");
+}
+
 TEST(ScenarioTest, UnknownKeySuggestsTheClosestKnownKey) {
   const std::string e = error_of(kMinimal + "[chain.lockin]\ngain = 50\nlpf_hs = 100\n");
   EXPECT_CONTAINS(e,
