@@ -122,7 +122,7 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
       locked[c] += f.locked[c] ? 1 : 0;
       if (!f.locked[c]) continue;
       for (const ChainConversion& x : f.conversions) {
-        if (x.channel / kNumPhotodiodes == c && (x.code == 0 || x.code == kAdcMaxCode)) {
+        if (x.channel / kNumPhotodiodes == c && x.code == kAdcMaxCode) {
           ++sum.saturated_codes;
         }
       }
@@ -156,7 +156,7 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
   m["coefficients"] = vec::chain_coeffs_json(cp);
   m["summary"] = {{"conversions", sum.conversions},
                   {"locked_fraction", {sum.locked_fraction[0], sum.locked_fraction[1]}},
-                  {"saturated_codes_while_locked", sum.saturated_codes}};
+                  {"full_scale_codes_while_locked", sum.saturated_codes}};
   w.commit(m);
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     if (e.is_regular_file()) sum.bytes += e.file_size();

@@ -26,7 +26,7 @@ struct GenerateSummary {
   uint64_t frames = 0;
   uint64_t conversions = 0;
   double locked_fraction[kNumCarriers] = {0, 0};  // of frames, per carrier
-  uint64_t saturated_codes = 0;                   // codes at 0 or 1023 while locked
+  uint64_t saturated_codes = 0;                   // codes at full scale (1023) while locked
   uint64_t bytes = 0;                             // of all files
 };
 

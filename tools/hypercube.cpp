@@ -4,6 +4,7 @@
 #include <exception>
 
 #include "tools/demo.hpp"
+#include "tools/vectors_cmd.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"HyperCube LPS: bit-exact verification of the HyperCube sensor's signal chain"};
@@ -26,11 +27,50 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.01, 60.0));
 
+  hc::tools::GenOptions gen;
+  auto* gc = app.add_subcommand("gen", "Generate vector sets from scenario files");
+  gc->add_option("scenarios", gen.scenarios, "Scenario files (TOML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  gc->add_option("-o,--out", gen.out,
+                 "The set's folder (one scenario), or the parent folder of one set per scenario")
+      ->required();
+  uint64_t seed = 0;
+  double duration = 0;
+  auto* seed_opt = gc->add_option("--seed", seed, "Override scenario.seed");
+  auto* dur_opt = gc->add_option("--duration", duration, "Override scenario.duration_s (s)")
+                      ->check(CLI::Range(0.01, 600.0));
+  gc->add_option("--set", gen.overrides, "Override any scenario key: --set chain.lockin.lpf_hz=80");
+  gc->add_flag("--overwrite", gen.overwrite, "Replace an existing set");
+  bool gen_quiet = false;
+  gc->add_flag("--quiet", gen_quiet, "No progress on stderr");
+  gc->add_option("-j,--jobs", gen.jobs, "Scenarios generated in parallel")->capture_default_str();
+
+  hc::tools::VerifyOptions ver;
+  auto* vc =
+      app.add_subcommand("verify", "Re-run every bit-exact block of vector sets and compare");
+  vc->add_option("sets", ver.dirs, "Vector set folders")->required();
+  vc->add_option("--junit", ver.junit, "Write a JUnit XML report");
+  vc->add_option("--json", ver.json, "Write a JSON summary");
+  bool ver_quiet = false;
+  vc->add_flag("--quiet", ver_quiet, "No progress on stderr");
+  vc->add_option("-j,--jobs", ver.jobs, "Sets verified in parallel")->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (d->parsed()) {
       demo.progress = !quiet;
       return hc::tools::run_demo(demo);
+    }
+    if (gc->parsed()) {
+      if (*seed_opt) gen.seed = seed;
+      if (*dur_opt) gen.duration_s = duration;
+      gen.progress = !gen_quiet;
+      return hc::tools::run_gen(gen);
+    }
+    if (vc->parsed()) {
+      ver.progress = !ver_quiet;
+      return hc::tools::run_verify(ver);
     }
     if (g->parsed()) {
       std::fputs(hc::tools::chain_digests(digest_s).c_str(), stdout);
