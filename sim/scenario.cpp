@@ -339,7 +339,7 @@ void check_table_headers(const std::string& text, const std::string& origin) {
                           std::to_string(i - line_start + 1) +
                           ": TOML syntax error: expected a value or ']', saw '}'");
     }
-    prev = c == '\'' ? '"' : c;
+    if (c != ' ' && c != '\t' && c != '\r') prev = c == '\'' ? '"' : c;
     if (c == '"' || c == '\'') {
       const bool basic = c == '"';
       if (text.compare(i, 3, std::string(3, c)) == 0) {  // multi-line string

@@ -266,6 +266,7 @@ TEST(ScenarioTest, ClosingBraceWhereAnArrayValueBelongsIsASyntaxError) {
   EXPECT_CONTAINS(error_of(kMinimal + "axis = [}\n"), "t.toml:5:9: TOML syntax error");
   EXPECT_CONTAINS(error_of(kMinimal + "axis = [0, # c\n }\n"), "t.toml:6:2: TOML syntax error");
   EXPECT_CONTAINS(error_of(kMinimal + "axis = [[[[}}\n"), "TOML syntax error");
+  EXPECT_CONTAINS(error_of(kMinimal + "axis = [0.0, 0.0, }\n"), "t.toml:5:19: TOML syntax error");
 }
 
 TEST(ScenarioTest, ArrayContinuationLinesAreNotTableHeaders) {
