@@ -3,8 +3,10 @@
 // crash, a sanitizer finding or a hang). An input whose first line is "#set:KEY=VALUE" (a TOML
 // comment) also passes that override, so the --set path is fuzzed too. A parsed scenario must
 // give the same chain parameters again through chain_params().
-//   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -I. tests/fuzz/scenario_fuzz.cpp \
-//     sim/*.cpp dsp/*.cpp -o /tmp/scenario_fuzz -lcrypto && /tmp/scenario_fuzz tests/fuzz/corpus/scenario
+//   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -I. tests/fuzz/scenario_fuzz.cpp
+//   \
+//     sim/*.cpp dsp/*.cpp -o /tmp/scenario_fuzz -lcrypto && /tmp/scenario_fuzz
+//     tests/fuzz/corpus/scenario
 #include <cstdint>
 #include <cstdlib>
 #include <string>
