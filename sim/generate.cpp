@@ -78,7 +78,7 @@ uint64_t frames_of(double duration_s) {
 }  // namespace
 
 GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, bool overwrite,
-                                    const Progress& progress) {
+                                    const Progress& progress, const std::string& note) {
   const uint64_t frames = frames_of(s.duration_s);
   const uint64_t points = frames * (kSamplesPerFrame / kSamplesPerEnvelope) + 2;
   const World world(s.world, s.duration_s);
@@ -135,6 +135,7 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
 
   nlohmann::json m;
   m["generator"] = {{"name", kGenerator}, {"version", kGeneratorVersion}};
+  m["note"] = note;
   m["scenario"] = {{"name", s.name},
                    {"description", s.description},
                    {"toml", s.source_toml},

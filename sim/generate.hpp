@@ -31,9 +31,11 @@ struct GenerateSummary {
 };
 
 // Writes the vector set of `s` to `dir` (std::runtime_error / vec::VectorSetError on failure;
-// nothing is left under `dir` unless it completed).
+// nothing is left under `dir` unless it completed). `note` is recorded in the manifest: why the
+// set was (re)generated.
 GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, bool overwrite,
-                                    const Progress& progress = Progress());
+                                    const Progress& progress = Progress(),
+                                    const std::string& note = "");
 
 // One stream's comparison.
 struct StreamCheck {

@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
                       ->check(CLI::Range(0.01, 600.0));
   gc->add_option("--set", gen.overrides, "Override any scenario key: --set chain.lockin.lpf_hz=80");
   gc->add_flag("--overwrite", gen.overwrite, "Replace an existing set");
+  gc->add_option("--note", gen.note,
+                 "Why the set is (re)generated; recorded in the manifest (required with "
+                 "--overwrite of a committed set by convention)");
   bool gen_quiet = false;
   gc->add_flag("--quiet", gen_quiet, "No progress on stderr");
   gc->add_option("-j,--jobs", gen.jobs, "Scenarios generated in parallel")->capture_default_str();

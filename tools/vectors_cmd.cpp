@@ -72,7 +72,7 @@ int run_gen(const GenOptions& o) {
   parallel_for(scenarios.size(), o.jobs, [&](size_t i) {
     try {
       sums[i] = sim::generate_vector_set(scenarios[i], dirs[i], o.overwrite,
-                                         progress_for(scenarios[i].name, tty));
+                                         progress_for(scenarios[i].name, tty), o.note);
     } catch (const std::exception& e) {
       errors[i] = e.what();
     }

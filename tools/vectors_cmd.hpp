@@ -14,6 +14,7 @@ struct GenOptions {
   std::optional<uint64_t> seed;
   std::optional<double> duration_s;
   std::vector<std::string> overrides;  // --set key=value
+  std::string note;                    // recorded in each manifest: why the set was (re)generated
   bool overwrite = false;
   bool progress = true;
   unsigned jobs = 2;
