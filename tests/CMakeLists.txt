@@ -9,6 +9,7 @@ foreach(src IN LISTS HC_UNIT_TESTS)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE hc_dsp hc_sim GTest::gtest GTest::gtest_main hc_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endforeach()
 

@@ -13,30 +13,34 @@ else
 fi
 
 jobs=$(nproc)
+# CI builds skip the benchmarks and debug info (compile time); the code is the same.
+# Their own build folders (build/ci-<preset>), so the developer presets keep their settings.
 for preset in default clang; do
   echo "== configure + build: $preset"
-  cmake --preset "$preset" >/dev/null
-  cmake --build --preset "$preset" -j "$jobs"
+  cmake --preset "$preset" -B "build/ci-$preset" -DHC_BUILD_BENCH=OFF \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O3 -DNDEBUG" >/dev/null
+  cmake --build "build/ci-$preset" -j "$jobs"
 done
 for preset in debug clang-debug; do
   echo "== configure + build (hypercube only): $preset"
-  cmake --preset "$preset" -DBUILD_TESTING=OFF >/dev/null
-  cmake --build --preset "$preset" -j "$jobs" --target hypercube
+  cmake --preset "$preset" -B "build/ci-$preset" -DBUILD_TESTING=OFF -DCMAKE_CXX_FLAGS_DEBUG="-O0" >/dev/null
+  cmake --build "build/ci-$preset" -j "$jobs" --target hypercube
 done
 
 status=0
 for preset in default clang; do
   echo "== ctest: $preset"
-  ctest --preset "$preset" --output-junit "junit-$preset.xml" || status=1
+  ctest --test-dir "build/ci-$preset" -j "$jobs" --timeout 300 --output-on-failure \
+    --output-junit "$PWD/build/ci-$preset/junit.xml" || status=1
 done
 
 echo "== determinism: chain digests across compilers and optimisation levels"
 ref=""
 for preset in default debug clang clang-debug; do
-  d=$("build/$preset/tools/hypercube" digest)
+  d=$("build/ci-$preset/tools/hypercube" digest)
   echo "$d" | sed "s/^/  $preset: /"
   if [ -z "$ref" ]; then ref="$d"; elif [ "$d" != "$ref" ]; then
-    echo "determinism: build/$preset differs from build/default" >&2
+    echo "determinism: build/ci-$preset differs from build/ci-default" >&2
     status=1
   fi
 done

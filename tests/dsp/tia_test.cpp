@@ -14,6 +14,7 @@
 #include "dsp/digest.hpp"
 #include "dsp/tia_ref.hpp"
 #include "dsp/units.hpp"
+#include "tests/common/response.hpp"
 
 using hc::Tia;
 using hc::TiaParams;
@@ -22,48 +23,15 @@ namespace d = hc::afe_design;
 
 namespace {
 
-const double kPi = 3.14159265358979323846;
-const double kFs = static_cast<double>(hc::kFs);
-// The acceptance frequencies: the three carriers, 100 Hz mains flicker, the 40 kHz ballast.
-const double kTestHz[] = {100.0, 5000.0, 11000.0, 17000.0, 40000.0};
-
-double db_err(std::complex<double> h, std::complex<double> ref) {
-  return 20.0 * std::log10(std::abs(h) / std::abs(ref));
-}
-double deg_err(std::complex<double> h, std::complex<double> ref) {
-  return std::arg(h / ref) * 180.0 / kPi;
-}
+using hc::test::db_err;
+using hc::test::deg_err;
+using hc::test::kPi;
+using hc::test::kTestHz;
+using hc::test::sine_fit;
+const double kFs = hc::test::kFsHz;
 
 int32_t pa(double amps) {
   return static_cast<int32_t>(std::llround(amps * 1e12));
-}
-
-// Least-squares fit of y[n] ~ c cos(w n) + s sin(w n) + m at a known w; returns c - j s, the
-// complex amplitude relative to a cos(w n) input.
-std::complex<double> sine_fit(const std::vector<double>& y, size_t n0, double f) {
-  double m[3][3] = {}, v[3] = {};
-  for (size_t n = n0; n < y.size(); ++n) {
-    const double ph = 2.0 * kPi * f * static_cast<double>(n) / kFs;
-    const double r[3] = {std::cos(ph), std::sin(ph), 1.0};
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) m[i][j] += r[i] * r[j];
-      v[i] += r[i] * y[n];
-    }
-  }
-  for (int i = 0; i < 3; ++i) {
-    for (int j = i + 1; j < 3; ++j) {
-      const double k = m[j][i] / m[i][i];
-      for (int l = 0; l < 3; ++l) m[j][l] -= k * m[i][l];
-      v[j] -= k * v[i];
-    }
-  }
-  double x[3];
-  for (int i = 2; i >= 0; --i) {
-    double s = v[i];
-    for (int l = i + 1; l < 3; ++l) s -= m[i][l] * x[l];
-    x[i] = s / m[i][i];
-  }
-  return {x[0], -x[1]};
 }
 
 // Drive a fresh Tia with dc + amp cos(2 pi f n / fs) (amperes); fit after `settle` samples.
@@ -152,7 +120,8 @@ TEST(TiaTest, Mul64x32ShiftRoundIsExact) {
     const int64_t dd = static_cast<int64_t>(x) >> 7;  // |d| < 2^56
     const int32_t cc = static_cast<int32_t>(x >> 32);
     const unsigned n = 33u + static_cast<unsigned>(x % 30u);
-    ASSERT_EQ(hc::fx::mul64x32_shr_round(dd, cc, n), want(dd, cc, n)) << dd << " " << cc << " " << n;
+    ASSERT_EQ(hc::fx::mul64x32_shr_round(dd, cc, n), want(dd, cc, n))
+        << dd << " " << cc << " " << n;
   }
 }
 

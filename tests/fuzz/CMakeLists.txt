@@ -4,18 +4,22 @@
 file(GLOB HC_FUZZ_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/dsp/*.cpp
      ${PROJECT_SOURCE_DIR}/sim/*.cpp)
 set(HC_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g -O1)
+# The libraries' sources, instrumented once for both targets so that libFuzzer sees their coverage.
+add_library(hc_fuzz_libs OBJECT ${HC_FUZZ_LIB_SOURCES})
+target_include_directories(hc_fuzz_libs PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(hc_fuzz_libs PRIVATE -fsanitize=fuzzer-no-link,address,undefined
+                       -fno-sanitize-recover=undefined -g -O1)
+target_link_libraries(hc_fuzz_libs PUBLIC Eigen3::Eigen PkgConfig::FFTW3
+                      nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus OpenSSL::Crypto)
 foreach(target scenario csv)
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/${target}_fuzz.cpp)
   if(NOT EXISTS ${src})
     continue()
   endif()
-  # The libraries' sources are compiled into the target so that libFuzzer sees their coverage.
-  add_executable(${target}_fuzz ${src} ${HC_FUZZ_LIB_SOURCES})
-  target_include_directories(${target}_fuzz PRIVATE ${PROJECT_SOURCE_DIR})
+  add_executable(${target}_fuzz ${src})
   target_compile_options(${target}_fuzz PRIVATE ${HC_FUZZ_FLAGS})
   target_link_options(${target}_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(${target}_fuzz PRIVATE Eigen3::Eigen PkgConfig::FFTW3
-                        nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus OpenSSL::Crypto)
+  target_link_libraries(${target}_fuzz PRIVATE hc_fuzz_libs)
   # Smoke mode: 20 s from the committed corpus; new inputs go to a scratch folder, not the tree.
   add_test(NAME fuzz.${target}
            COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
