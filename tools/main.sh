@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sets up a fresh Debian 12 machine (as root), builds the project and runs the main job:
 # the signal chain's demonstration on its embedded default setups, with a printed summary,
-# CSV streams and plots under out/demo/.
+# CSV streams and plots under out/demo/, then the bit-exact verification of the committed
+# golden vector suite (vectors/sets/) with a JUnit report.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "$(id -u)" -eq 0 ]; then
@@ -11,4 +12,6 @@ else
 fi
 cmake --preset default >/dev/null
 cmake --build --preset default -j "$(nproc)" --target hypercube
-exec build/default/tools/hypercube demo --out out/demo "$@"
+build/default/tools/hypercube demo --out out/demo "$@"
+echo "Golden vector suite (vectors/sets/): re-running every bit-exact block from the stored stimulus"
+exec build/default/tools/hypercube verify --quiet vectors/sets/* --junit out/verify.xml --json out/verify.json
