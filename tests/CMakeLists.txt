@@ -3,7 +3,7 @@ include(GoogleTest)
 # Unit tests of the signal chain: one executable per block, tests/dsp/<block>_test.cpp, so that
 # each block's tests build and run on their own (`cmake --build build/default --target pll_test`).
 # The world model and vector sets likewise: tests/sim/<block>_test.cpp.
-file(GLOB HC_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dsp/*_test.cpp
+file(GLOB HC_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dsp/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/firmware/*_test.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cpp)
 foreach(src IN LISTS HC_UNIT_TESTS)
   get_filename_component(name ${src} NAME_WE)
@@ -22,6 +22,13 @@ if(HC_AVR_GXX)
                    ${CMAKE_CURRENT_SOURCE_DIR}/avr/shared_core_check.cpp
                    ${PROJECT_SOURCE_DIR}/dsp/sine_table.cpp -o ${CMAKE_CURRENT_BINARY_DIR}/shared_core_check.elf)
   set_tests_properties(AvrBuild.SharedPrimitivesCompileForAtmega2560 PROPERTIES LABELS unit)
+  # The firmware's numeric core (firmware/core) likewise; avr-size of the ELF is its footprint.
+  add_test(NAME AvrBuild.FirmwareCoreCompilesForAtmega2560
+           COMMAND ${HC_AVR_GXX} -mmcu=atmega2560 -std=gnu++11 -Os -Wall -Wextra -Wconversion -Werror
+                   -fno-exceptions -I${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/avr/firmware_core_check.cpp
+                   -o ${CMAKE_CURRENT_BINARY_DIR}/firmware_core_check.elf)
+  set_tests_properties(AvrBuild.FirmwareCoreCompilesForAtmega2560 PROPERTIES LABELS unit)
 else()
   message(WARNING "avr-g++ not found: the AVR build check of the shared primitives is skipped (run tools/setup.sh)")
 endif()

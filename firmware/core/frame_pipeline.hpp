@@ -1,0 +1,353 @@
+// The firmware's portable numeric core: one 100 Hz frame of ADC codes in, per carrier the
+// difference-over-sum ratios S_phi, S_psi, the position X, Y from the paper's calibration
+// polynomial (Sensors 2017, 17, 2518, §5.1 Eq. 1) and the heading rotation (§5.2.7 Eq. 19),
+// and validity flags out. Shared unchanged by the AVR firmware (avr-g++ 5.4, gnu++11, no C++
+// standard library, 16-bit int) and the host (g++ / clang++, C++20). docs/firmware_core.md has
+// the derivations; dsp/estimator_ref.hpp is the same pipeline in double.
+//
+// Arithmetic contract
+// -------------------
+// Channels: ch = 3 * carrier + photodiode, photodiode 0 = Ph_l, 1 = Ph_r, 2 = Ph_m
+// (dsp/adc.hpp's AdcSchedule; 10 conversions per channel per 10 ms frame by default).
+//
+// 1. Oversampling: S_ch = sum of the frame's codes of channel ch (uint16, at most
+//    kMaxConversionsPerChannel = 64 codes of <= 1023, so S <= 65472: no overflow). The sum, not
+//    the average, is kept: the ratios are scale-free, so dividing by the count would only throw
+//    away the log2(10) = 3.3 bits of resolution the oversampling gains (a 10-code sum resolves
+//    0.1 LSB of the mean, assuming >= 1 LSB of noise to dither the quantizer). Codes above 1023
+//    are clamped to 1023 (and flag saturation).
+// 2. Difference over sum, Q2.29 in int32 (LSB 2^-29 = 1.9e-9; |S| <= 1 by construction):
+//      S_phi = (S_r - S_l) / (S_r + S_l)
+//      S_psi = (S_m - S_virt) / (S_m + S_virt),  S_virt = (S_l + S_r) / 2
+//            = (2 S_m - S_l - S_r) / (2 S_m + S_l + S_r)        (exact: no halving)
+//    Numerator and denominator are exact integers (|n| <= d < 2^18); the quotient is
+//    round-half-away-from-zero(n * 2^29 / d) computed in uint64 as (2|n| 2^29 + d) / (2 d), the
+//    sign applied after: plain unsigned integer division, identical on every target. A zero
+//    denominator gives S = 0 and kFlagZeroSum. Why Q2.29 and not Q1.14: a 10-code sum resolves
+//    about 1 part in 2^15 of full scale, so a Q1.14 ratio (LSB 6.1e-5) would add quantization of
+//    the order of the signal's own resolution; Q2.29 makes the ratio's rounding (<= 2^-30)
+//    negligible against it while every later product still fits int64 (below).
+// 3. Eq. 1, per axis: r = a1 S_phi^2 + a2 S_phi + a3 S_psi^2 + a4 S_psi + b, with r = -X/Z
+//    (axis phi) or -Y/Z (axis psi). Coefficients: int32 Q7.24 (range [-128, 128), LSB 6.0e-8).
+//    S^2 = round_half_up(S * S / 2^29), Q2.29, in [0, 2^29]. Each product a * S is Q.53 in
+//    int64, |.| <= 2^31 2^29 = 2^60; b is scaled by 2^29 (multiplication, no shift of a negative
+//    value); the 5-term sum is <= 5 2^60 < 2^63: no overflow for any int32 coefficients and any
+//    |S| <= 1. r is rounded half up to Q.29: int64, |r| < 5 2^36.
+// 4. Height: Z in int32 micrometres (> 0). X = round_half_up(-r_phi * Z / 2^29) micrometres,
+//    Y likewise from r_psi (fx::mul64x32_shr_round: exact 96-bit product on every target), then
+//    saturated to int32 um (+-2147 m) with kFlagOverflow. check_config() proves from the
+//    coefficients and Z that the saturation can never be reached.
+// 5. Eq. 19 rotation by the heading psi (uint32, Q0.32 turns: 2^32 = 2 pi, the NCO's phase
+//    convention; resolution 1.5 nrad):  x = cos psi X_s - sin psi Y_s,  y = sin psi X_s +
+//    cos psi Y_s. sin/cos are Q2.30 int32 from sin_q30(): quadrant folding plus the degree-13
+//    odd Taylor polynomial of sin(pi/2 t), t in [0, 1] Q30, Horner in int64 with round-half-up
+//    steps; error <= 4 LSB of Q30 (4e-9, tested against double). Not dsp/nco.hpp's sin_q15: its
+//    1025-entry int16 table would sit in the AVR's RAM (2 KB of 8 KB) without PROGMEM, and its
+//    1.2 LSB Q15 error (3.7e-5) would be 0.1 mm at 3 m. Products Q30 x um <= 2^61, sums <= 2^62,
+//    rounded half up by 2^30, saturated to int32 um with kFlagOverflow.
+// No floating point, no libm, no division other than the unsigned 64-bit one of step 2, no
+// signed overflow, no dependence on the width of int.
+#ifndef HC_FIRMWARE_CORE_FRAME_PIPELINE_HPP
+#define HC_FIRMWARE_CORE_FRAME_PIPELINE_HPP
+
+#include <stdint.h>
+
+#include "dsp/fixed.hpp"
+
+namespace hc {
+namespace fw {
+
+static const uint8_t kCarriers = 2;
+static const uint8_t kPhotodiodes = 3;
+static const uint8_t kChannels = 6;
+static const uint8_t kPhL = 0;
+static const uint8_t kPhR = 1;
+static const uint8_t kPhM = 2;
+
+static const unsigned kRatioFracBits = 29;  // S_phi, S_psi, S^2, r: Q.29
+static const unsigned kCoeffFracBits = 24;  // Eq. 1 coefficients: Q7.24
+static const unsigned kTrigFracBits = 30;   // sin, cos: Q2.30
+static const int32_t kRatioOne = INT32_C(1) << kRatioFracBits;
+static const int32_t kTrigOne = INT32_C(1) << kTrigFracBits;
+static const uint16_t kAdcMax = 1023;
+static const uint8_t kMaxConversionsPerChannel = 64;  // 64 x 1023 fits uint16
+static const uint8_t kCoeffsPerAxis = 5;
+static const uint8_t kCoeffsPerCarrier = 10;
+
+// Frame flags (bitmask per carrier). Any set bit means the position is not to be trusted.
+static const uint8_t kFlagWeak = 0x01;       // S_r+S_l < min_sum or 2S_m+S_l+S_r < 2 min_sum
+static const uint8_t kFlagUnlocked = 0x02;   // the carrier's PLL lock detector was off
+static const uint8_t kFlagSaturated = 0x04;  // a code of the carrier reached sat_code
+static const uint8_t kFlagZeroSum = 0x08;    // a ratio's denominator was 0 (S set to 0)
+static const uint8_t kFlagBadCount = 0x10;   // a channel's conversion count != expected_count
+static const uint8_t kFlagOverflow = 0x20;   // X or Y saturated to int32 um
+
+// Eq. 1 coefficients of one axis, Q7.24: r = a1 S_phi^2 + a2 S_phi + a3 S_psi^2 + a4 S_psi + b.
+struct AxisCoeffs {
+  int32_t a1, a2, a3, a4, b;
+};
+
+// One carrier's calibration: phi gives -X/Z, psi gives -Y/Z.
+struct CarrierCalibration {
+  AxisCoeffs phi;
+  AxisCoeffs psi;
+};
+
+struct PipelineConfig {
+  CarrierCalibration cal[kCarriers];
+  int32_t z_um;            // known height of the LED above the sensor, micrometres (> 0)
+  uint16_t min_sum;        // weak threshold on S_r + S_l, in summed codes (S_virt side: x 2)
+  uint16_t sat_code;       // a code >= sat_code flags saturation (1..1023)
+  uint8_t expected_count;  // conversions per channel per frame (0 = do not check)
+};
+
+// Defaults: identity-like calibration r_phi = S_phi, r_psi = S_psi (a2 = a4 = 1), Z = 1.5 m (the
+// paper's XY table), min_sum = 100 summed codes (two photodiodes averaging 5 LSB over 10
+// conversions: below that the 0.5 LSB quantization step is > 10 % of the signal), sat 1023,
+// 10 conversions per channel (AdcSchedule's default).
+inline PipelineConfig default_config() {
+  PipelineConfig c;
+  for (uint8_t k = 0; k < kCarriers; ++k) {
+    const AxisCoeffs phi = {0, INT32_C(1) << kCoeffFracBits, 0, 0, 0};
+    const AxisCoeffs psi = {0, 0, 0, INT32_C(1) << kCoeffFracBits, 0};
+    c.cal[k].phi = phi;
+    c.cal[k].psi = psi;
+  }
+  c.z_um = INT32_C(1500000);
+  c.min_sum = 100;
+  c.sat_code = kAdcMax;
+  c.expected_count = 10;
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Coefficient and configuration range checks (return codes, no exceptions).
+// ---------------------------------------------------------------------------------------------
+static const uint8_t kCheckOk = 0;
+static const uint8_t kCheckCoeffOverflow = 1;   // a raw Q24 coefficient does not fit int32
+static const uint8_t kCheckBadHeight = 2;       // z_um <= 0
+static const uint8_t kCheckBadSatCode = 3;      // sat_code outside 1..1023
+static const uint8_t kCheckOutputOverflow = 4;  // worst-case |x| + |y| could exceed int32 um
+static const uint8_t kCheckBadCount = 5;        // expected_count > kMaxConversionsPerChannel
+
+// Q7.24 coefficient from a wider raw value (round(c * 2^24) as the calibration tool computes it):
+// kCheckOk and *out set, or kCheckCoeffOverflow (|c| >= 128) and *out untouched.
+inline uint8_t coeff_from_raw_q24(int64_t raw, int32_t* out) {
+  if (raw > fx::kInt32Max || raw < fx::kInt32Min) return kCheckCoeffOverflow;
+  *out = static_cast<int32_t>(raw);
+  return kCheckOk;
+}
+
+// Checks kCarriers * 10 raw Q24 coefficients, ordered carrier, axis (phi, psi), a1..a4, b. On
+// failure *first_bad is the index of the first offending coefficient.
+inline uint8_t check_coefficients(const int64_t* raw_q24, uint8_t count, uint8_t* first_bad) {
+  int32_t tmp = 0;
+  for (uint8_t i = 0; i < count; ++i) {
+    if (coeff_from_raw_q24(raw_q24[i], &tmp) != kCheckOk) {
+      *first_bad = i;
+      return kCheckCoeffOverflow;
+    }
+  }
+  return kCheckOk;
+}
+
+inline int64_t abs64(int64_t v) {
+  return v < 0 ? -v : v;
+}
+
+// Sum of |coefficients| of one axis, Q24 (<= 5 2^31): since |S| <= 1 and S^2 <= 1, |r| <= it.
+inline int64_t axis_bound_q24(const AxisCoeffs& a) {
+  return abs64(a.a1) + abs64(a.a2) + abs64(a.a3) + abs64(a.a4) + abs64(a.b);
+}
+
+// Whole configuration. kCheckOutputOverflow (with *first_bad = carrier) when
+// (B_phi + B_psi) * Z could exceed INT32_MAX um, B = axis_bound: then |x|, |y| after Eq. 19
+// (<= |X_s| + |Y_s|) could saturate. Compared exactly as B <= floor(INT32_MAX 2^24 / Z).
+inline uint8_t check_config(const PipelineConfig& c, uint8_t* first_bad) {
+  *first_bad = 0;
+  if (c.z_um <= 0) return kCheckBadHeight;
+  if (c.sat_code < 1 || c.sat_code > kAdcMax) return kCheckBadSatCode;
+  if (c.expected_count > kMaxConversionsPerChannel) return kCheckBadCount;
+  const int64_t limit = (static_cast<int64_t>(fx::kInt32Max) << kCoeffFracBits) / c.z_um;
+  for (uint8_t k = 0; k < kCarriers; ++k) {
+    if (axis_bound_q24(c.cal[k].phi) + axis_bound_q24(c.cal[k].psi) > limit) {
+      *first_bad = k;
+      return kCheckOutputOverflow;
+    }
+  }
+  return kCheckOk;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Oversampling
+// ---------------------------------------------------------------------------------------------
+struct FrameAccumulator {
+  uint16_t sum[kChannels];
+  uint8_t count[kChannels];
+  uint16_t max_code[kChannels];
+
+  FrameAccumulator() { reset(); }
+  void reset() {
+    for (uint8_t c = 0; c < kChannels; ++c) {
+      sum[c] = 0;
+      count[c] = 0;
+      max_code[c] = 0;
+    }
+  }
+  // One conversion. Channels >= kChannels are ignored; conversions beyond
+  // kMaxConversionsPerChannel are counted (saturating at 255) but not summed, so the sum never
+  // wraps and the count mismatch flags the frame.
+  void add(uint8_t channel, uint16_t code) {
+    if (channel >= kChannels) return;
+    const uint16_t c = code > kAdcMax ? kAdcMax : code;
+    if (code > max_code[channel]) max_code[channel] = code;
+    if (count[channel] < kMaxConversionsPerChannel) {
+      sum[channel] = static_cast<uint16_t>(static_cast<uint32_t>(sum[channel]) + c);  // <= 65472
+    }
+    if (count[channel] < 255) count[channel] = static_cast<uint8_t>(count[channel] + 1);
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Arithmetic kernels
+// ---------------------------------------------------------------------------------------------
+
+// round_half_away(num * 2^29 / den), Q2.29, for |num| <= den < 2^20; 0 when den == 0.
+inline int32_t ratio_q29(int32_t num, uint32_t den) {
+  if (den == 0) return 0;
+  const uint32_t mag =
+      num < 0 ? static_cast<uint32_t>(-static_cast<int64_t>(num)) : static_cast<uint32_t>(num);
+  const uint64_t n2 = static_cast<uint64_t>(mag) << (kRatioFracBits + 1);  // 2 |n| 2^29
+  const uint64_t q = (n2 + den) / (static_cast<uint64_t>(den) * 2u);       // <= 2^29
+  const int32_t r = static_cast<int32_t>(q);
+  return num < 0 ? -r : r;
+}
+
+// S^2 in Q2.29, round half up; S in [-2^29, 2^29] gives [0, 2^29].
+inline int32_t square_q29(int32_t s) {
+  return static_cast<int32_t>(fx::shr_round(fx::mul32x32(s, s), kRatioFracBits));
+}
+
+// Eq. 1 for one axis: r in Q.29 (int64, |r| < 5 2^36), from S_phi, S_psi in Q2.29.
+inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi) {
+  const int64_t acc = fx::mul32x32(a.a1, square_q29(s_phi)) + fx::mul32x32(a.a2, s_phi) +
+                      fx::mul32x32(a.a3, square_q29(s_psi)) + fx::mul32x32(a.a4, s_psi) +
+                      fx::mul32x32(a.b, kRatioOne);  // Q.53, |acc| <= 5 2^60
+  return fx::shr_round(acc, kCoeffFracBits);
+}
+
+// Offset in um from -offset/Z = r: round_half_up(-r * Z / 2^29); *overflow set on saturation.
+inline int32_t offset_um(int64_t r_q29, int32_t z_um, bool* overflow) {
+  const int64_t v = fx::mul64x32_shr_round(-r_q29, z_um, kRatioFracBits);
+  const int32_t s = fx::sat32(v);
+  if (s != v) *overflow = true;
+  return s;
+}
+
+// sin(2 pi t) in Q2.30 for t = turns / 2^32. Quadrant folding, then the odd Taylor polynomial of
+// sin(pi/2 u), u in [0, 1] (Q30), degree 13: coefficients round((-1)^k (pi/2)^(2k+1) /
+// (2k+1)! 2^30); truncation error (pi/2)^15/15! = 6.7e-10. Horner in int64, every step
+// round-half-up by 2^30: |p| <= 2^31, u^2 <= 2^30, products < 2^61. Result clamped to
+// [-2^30, 2^30].
+inline int32_t sin_q30(uint32_t turns) {
+  const uint32_t quadrant = turns >> 30;
+  uint32_t frac = turns & UINT32_C(0x3FFFFFFF);
+  if (quadrant & 1u) frac = UINT32_C(0x40000000) - frac;  // sin(pi - x) = sin(x)
+  const int64_t u = static_cast<int64_t>(frac);
+  const int64_t u2 = fx::shr_round(u * u, 30);
+  int64_t p = INT64_C(61);
+  p = INT64_C(-3864) + fx::shr_round(p * u2, 30);
+  p = INT64_C(172272) + fx::shr_round(p * u2, 30);
+  p = INT64_C(-5026995) + fx::shr_round(p * u2, 30);
+  p = INT64_C(85569306) + fx::shr_round(p * u2, 30);
+  p = INT64_C(-693598668) + fx::shr_round(p * u2, 30);
+  p = INT64_C(1686629713) + fx::shr_round(p * u2, 30);
+  p = fx::shr_round(p * u, 30);
+  if (p > kTrigOne) p = kTrigOne;
+  if (p < 0) p = 0;
+  const int32_t s = static_cast<int32_t>(p);
+  return (quadrant & 2u) ? -s : s;
+}
+
+inline int32_t cos_q30(uint32_t turns) {
+  return sin_q30(turns + UINT32_C(0x40000000));
+}
+
+// Eq. 19: (x, y) = R(psi) (x_s, y_s), Q30 trig, um in and out, round half up, saturated.
+inline void rotate_um(int32_t xs, int32_t ys, uint32_t heading_turns, int32_t* x, int32_t* y,
+                      bool* overflow) {
+  const int32_t c = cos_q30(heading_turns);
+  const int32_t s = sin_q30(heading_turns);
+  const int64_t xr = fx::shr_round(fx::mul32x32(c, xs) - fx::mul32x32(s, ys), kTrigFracBits);
+  const int64_t yr = fx::shr_round(fx::mul32x32(s, xs) + fx::mul32x32(c, ys), kTrigFracBits);
+  *x = fx::sat32(xr);
+  *y = fx::sat32(yr);
+  if (*x != xr || *y != yr) *overflow = true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The pipeline
+// ---------------------------------------------------------------------------------------------
+struct CarrierOutput {
+  int32_t s_phi_q29;  // Q2.29
+  int32_t s_psi_q29;  // Q2.29
+  int64_t r_phi_q29;  // Eq. 1, -X/Z, Q.29
+  int64_t r_psi_q29;  // Eq. 1, -Y/Z, Q.29
+  int32_t xs_um;      // sensor frame X, um
+  int32_t ys_um;      // sensor frame Y, um
+  int32_t x_um;       // after Eq. 19, um
+  int32_t y_um;       // after Eq. 19, um
+  uint8_t flags;      // kFlag* bitmask
+};
+
+struct FrameOutput {
+  CarrierOutput carrier[kCarriers];
+};
+
+// One carrier of one frame.
+inline void process_carrier(const PipelineConfig& cfg, const FrameAccumulator& acc, uint8_t carrier,
+                            bool locked, uint32_t heading_turns, CarrierOutput& out) {
+  const uint8_t base = static_cast<uint8_t>(kPhotodiodes * carrier);
+  const uint32_t sl = acc.sum[base + kPhL];
+  const uint32_t sr = acc.sum[base + kPhR];
+  const uint32_t sm = acc.sum[base + kPhM];
+  uint8_t flags = 0;
+  for (uint8_t p = 0; p < kPhotodiodes; ++p) {
+    const uint8_t ch = static_cast<uint8_t>(base + p);
+    if (acc.max_code[ch] >= cfg.sat_code) flags |= kFlagSaturated;
+    if (cfg.expected_count != 0 && acc.count[ch] != cfg.expected_count) flags |= kFlagBadCount;
+  }
+  if (!locked) flags |= kFlagUnlocked;
+  const uint32_t d_phi = sr + sl;            // < 2^17
+  const uint32_t d_psi = 2u * sm + sl + sr;  // < 2^18
+  const int32_t n_phi = static_cast<int32_t>(sr) - static_cast<int32_t>(sl);
+  const int32_t n_psi = static_cast<int32_t>(2u * sm) - static_cast<int32_t>(sl + sr);
+  if (d_phi == 0 || d_psi == 0) flags |= kFlagZeroSum;
+  const uint32_t min_sum = cfg.min_sum;
+  if (d_phi < min_sum || d_psi < 2u * min_sum) flags |= kFlagWeak;
+  out.s_phi_q29 = ratio_q29(n_phi, d_phi);
+  out.s_psi_q29 = ratio_q29(n_psi, d_psi);
+  const CarrierCalibration& cal = cfg.cal[carrier];
+  out.r_phi_q29 = eq1_q29(cal.phi, out.s_phi_q29, out.s_psi_q29);
+  out.r_psi_q29 = eq1_q29(cal.psi, out.s_phi_q29, out.s_psi_q29);
+  bool overflow = false;
+  out.xs_um = offset_um(out.r_phi_q29, cfg.z_um, &overflow);
+  out.ys_um = offset_um(out.r_psi_q29, cfg.z_um, &overflow);
+  rotate_um(out.xs_um, out.ys_um, heading_turns, &out.x_um, &out.y_um, &overflow);
+  if (overflow) flags |= kFlagOverflow;
+  out.flags = flags;
+}
+
+// The whole frame: locked[k] is carrier k's PLL lock flag, heading_turns the externally supplied
+// heading (Q0.32 turns).
+inline void process_frame(const PipelineConfig& cfg, const FrameAccumulator& acc,
+                          const bool* locked, uint32_t heading_turns, FrameOutput& out) {
+  for (uint8_t k = 0; k < kCarriers; ++k) {
+    process_carrier(cfg, acc, k, locked[k], heading_turns, out.carrier[k]);
+  }
+}
+
+}  // namespace fw
+}  // namespace hc
+
+#endif  // HC_FIRMWARE_CORE_FRAME_PIPELINE_HPP
