@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "dsp/adc.hpp"
 #include "dsp/estimator_ref.hpp"
 #include "dsp/prng.hpp"
 
@@ -195,6 +196,29 @@ TEST(FramePipelineTest, AccumulatorStopsSummingAt64Conversions) {
   EXPECT_EQ(acc.sum[0], 64 * 1023);
   EXPECT_EQ(acc.count[0], 71);
   EXPECT_EQ(acc.max_code[0], 2000);
+}
+
+TEST(FramePipelineTest, AdcScheduleFrameMeetsExpectedCount) {
+  // The default multiplexer schedule (dsp/adc.hpp) converts every channel 10 times per frame:
+  // fed in its time order, the frame equals the hand-built one and raises no flag.
+  const hc::AdcSchedule schedule{hc::AdcScheduleParams{}};
+  const uint16_t codes[kChannels] = {300, 500, 700, 120, 80, 95};
+  FrameAccumulator acc;
+  for (const hc::AdcSampleInstant& c : schedule.frame()) {
+    acc.add(static_cast<uint8_t>(c.channel), codes[c.channel]);
+  }
+  const uint16_t grid[kCarriers][kPhotodiodes] = {{300, 500, 700}, {120, 80, 95}};
+  const FrameAccumulator ref = frame_of(grid);
+  for (uint8_t ch = 0; ch < kChannels; ++ch) {
+    EXPECT_EQ(acc.count[ch], 10);
+    EXPECT_EQ(acc.sum[ch], ref.sum[ch]);
+  }
+  FrameOutput out;
+  process_frame(default_config(), acc, kLocked, 0u, out);
+  EXPECT_EQ(out.carrier[0].s_phi_q29, INT32_C(1) << 27);
+  EXPECT_EQ(out.carrier[0].flags, 0);
+  EXPECT_EQ(out.carrier[1].s_phi_q29, ratio_q29(-400, 2000));
+  EXPECT_EQ(out.carrier[1].flags, 0);
 }
 
 TEST(FramePipelineTest, QuarterTurnHeadingRotatesExactly) {
