@@ -1,10 +1,27 @@
 // The `hypercube` command-line program.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <algorithm>
 #include <exception>
+#include <utility>
+#include <vector>
 
+#include "tools/command.hpp"
 #include "tools/demo.hpp"
 #include "tools/vectors_cmd.hpp"
+
+namespace hc::tools {
+
+std::vector<RegisteredCommand>& registered_commands() {
+  static std::vector<RegisteredCommand> commands;
+  return commands;
+}
+
+CommandRegistrar::CommandRegistrar(int order, Setup setup) {
+  registered_commands().push_back({order, std::move(setup)});
+}
+
+}  // namespace hc::tools
 
 int main(int argc, char** argv) {
   CLI::App app{"HyperCube LPS: bit-exact verification of the HyperCube sensor's signal chain"};
@@ -59,8 +76,18 @@ int main(int argc, char** argv) {
   vc->add_flag("--quiet", ver_quiet, "No progress on stderr");
   vc->add_option("-j,--jobs", ver.jobs, "Sets verified in parallel")->capture_default_str();
 
+  // Subcommands registered by tools/*_cmd.cpp (calibrate, analyze, firmware and HIL tools).
+  auto& reg = hc::tools::registered_commands();
+  std::stable_sort(reg.begin(), reg.end(),
+                   [](const auto& a, const auto& b) { return a.order < b.order; });
+  std::vector<std::pair<CLI::App*, hc::tools::Runner>> extra;
+  for (const auto& c : reg) extra.push_back(c.setup(app));
+
   CLI11_PARSE(app, argc, argv);
   try {
+    for (const auto& [sub, run] : extra) {
+      if (sub->parsed()) return run();
+    }
     if (d->parsed()) {
       demo.progress = !quiet;
       return hc::tools::run_demo(demo);

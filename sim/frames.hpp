@@ -1,0 +1,75 @@
+// The golden `frames` stream of a vector set: the firmware core (firmware/core/frame_pipeline.hpp)
+// run on the set's ADC codes, one row per 100 Hz frame, and the firmware configuration it ran
+// with (the manifest's "firmware" object). Generation, `verify`, `calibrate`, `analyze` and the
+// HIL harness all compute or read frames through this file, so they cannot disagree on a layout.
+//
+// frames.csv columns (docs/vectors.md):
+//   frame, heading_turns                         inputs: heading given to Eq. 19 (Q0.32 turns,
+//                                                 from the truth heading: motion capture)
+//   c<k>_locked                                  input: carrier k's PLL lock flag (pll.csv)
+//   c<k>_flags, c<k>_s_phi_q29, c<k>_s_psi_q29,  outputs of fw::process_frame for carrier k
+//   c<k>_xs_um, c<k>_ys_um, c<k>_x_um, c<k>_y_um
+// for k = 0, 1, in that order (c0_locked, c0_flags, ..., c0_y_um, c1_locked, ...).
+// A frame's codes are the adc.csv rows with that frame number; the heading is the truth heading
+// at the frame's centre.
+#ifndef HC_SIM_FRAMES_HPP
+#define HC_SIM_FRAMES_HPP
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "dsp/chain.hpp"
+#include "firmware/core/frame_pipeline.hpp"
+#include "sim/vector_set.hpp"
+
+namespace hc::sim {
+
+struct Scenario;
+
+// What the firmware core runs with for one set, and what relates its output to the world.
+struct FirmwareSetup {
+  fw::PipelineConfig config;
+  // World position (um) of each carrier's LED: the firmware's (x, y) is the sensor's position
+  // relative to the LED (sensor - LED, world axes after Eq. 19), so the sensor's world position
+  // is led_xy_um[k] + (x, y).
+  int64_t led_xy_um[kNumCarriers][2] = {{0, 0}, {0, 0}};
+  std::string calibration_source;  // "geometric (cosine, 20 deg)" or the calibration file's path
+};
+
+// The scenario's [firmware] section made concrete (docs/scenarios.md): the calibration
+// (geometric or from a calibration file), Z, thresholds. Throws ScenarioError for a
+// configuration the firmware would refuse (fw::check_config), naming the reason.
+FirmwareSetup firmware_setup(const Scenario& s);
+
+// Manifest "firmware" object and back (exact: every field is an integer or a string). from_json
+// throws vec::VectorSetError naming `where` and the field.
+nlohmann::json firmware_setup_to_json(const FirmwareSetup& f);
+FirmwareSetup firmware_setup_from_json(const nlohmann::json& j, const std::string& where);
+
+// Heading (microradians, truth.csv) to the firmware's Q0.32 turns: round(urad 2^32 / (2 pi 1e6))
+// modulo 2^32 (one IEEE double product: identical on every platform).
+uint32_t heading_turns_from_urad(int64_t heading_urad);
+
+// frames.csv's column names.
+const std::vector<std::string>& frames_columns();
+// Column index of carrier k's field, e.g. frames_col(1, "x_um").
+size_t frames_col(int carrier, const std::string& field);
+
+// One frame through the firmware core: the frame's conversions (channel, code), the lock flags
+// and the heading in; the frames.csv row out.
+std::vector<int64_t> frame_row(const fw::PipelineConfig& cfg, int64_t frame,
+                               const std::vector<ChainConversion>& conversions,
+                               const bool locked[kNumCarriers], uint32_t heading_turns);
+
+// Recomputes every frames.csv row from a set's stored streams: adc.csv's codes and the input
+// columns (heading_turns, c<k>_locked) of `frames`, with the configuration `cfg` (the set's own,
+// or another calibration). Throws vec::VectorSetError if adc.csv's frames do not match.
+std::vector<std::vector<int64_t>> recompute_frames(const fw::PipelineConfig& cfg,
+                                                   const vec::Table& adc,
+                                                   const vec::Table& frames);
+
+}  // namespace hc::sim
+
+#endif  // HC_SIM_FRAMES_HPP
