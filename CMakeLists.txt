@@ -40,6 +40,12 @@ endif()
 
 add_subdirectory(dsp)
 add_subdirectory(sim)
+# HIL harness: transports (libserialport, termios ptys), the virtual board (libsimavr).
+if(EXISTS ${PROJECT_SOURCE_DIR}/hil/CMakeLists.txt)
+  add_subdirectory(hil)
+endif()
+# The AVR firmware, cross-built with avr-gcc through its own toolchain file (firmware/).
+include(cmake/firmware.cmake OPTIONAL)
 add_subdirectory(tools)
 
 include(CTest)

@@ -5,10 +5,17 @@ include(GoogleTest)
 # The world model and vector sets likewise: tests/sim/<block>_test.cpp.
 file(GLOB HC_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dsp/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/firmware/*_test.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cpp)
+if(TARGET hc_hil)
+  file(GLOB HC_HIL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hil/*_test.cpp)
+  list(APPEND HC_UNIT_TESTS ${HC_HIL_TESTS})
+endif()
 foreach(src IN LISTS HC_UNIT_TESTS)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE hc_dsp hc_sim GTest::gtest GTest::gtest_main hc_warnings)
+  if(TARGET hc_hil)
+    target_link_libraries(${name} PRIVATE hc_hil)
+  endif()
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endforeach()
@@ -50,6 +57,13 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table/manifest.json)
                    ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table ${CMAKE_CURRENT_BINARY_DIR}/regen)
   set_tests_properties(vectors.regenerate.xy_table PROPERTIES LABELS vectors TIMEOUT 300)
 endif()
+
+# Further test groups (firmware ELF builds, protocol checks on AVR, HIL runs) each in their own
+# fragment, tests/cmake/<group>.cmake.
+file(GLOB HC_TEST_FRAGMENTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmake/*.cmake)
+foreach(fragment IN LISTS HC_TEST_FRAGMENTS)
+  include(${fragment})
+endforeach()
 
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND NOT HC_SANITIZE)
   add_subdirectory(fuzz)
