@@ -1,0 +1,925 @@
+// The serial link between the host (HIL harness, hil/) and the Arduino Mega 2560 firmware
+// (firmware/app, firmware/avr): message layouts, encoders, the streaming decoder and the
+// parsers. One source for both sides: avr-g++ 5.4 (gnu++11, no C++ library, no exceptions, no
+// heap, 16-bit int) and the host (C++20). docs/protocol.md documents every byte, so that a client
+// in any language can be written from it; this comment is the contract in short.
+//
+// Wire format
+// -----------
+// * 8N1 UART, 500000 baud (16 MHz Mega: U2X0 = 1, UBRR0 = 3, exact). Full duplex.
+// * Message (before framing): type (u8) | seq (u16) | payload (0..kMaxPayload bytes) |
+//   crc (u16), all multi-byte fields little-endian. crc = CRC-16/CCITT-FALSE (crc16.hpp: poly
+//   0x1021, init 0xFFFF, no reflection, no xorout; "123456789" -> 0x29B1) over type, seq and
+//   payload; stored little-endian.
+// * Frame on the wire: 0x00 | COBS(message) | 0x00 (cobs.hpp). The leading 0x00 makes garbage
+//   received before a frame (line noise, a reset's boot bytes) a frame of its own, dropped
+//   without costing the next one; a receiver ignores empty frames (0x00 0x00). Largest message
+//   kMaxMessage = 135 bytes, so COBS adds exactly one byte: at most kMaxWireFrame = 138 bytes.
+// * seq: each side numbers every message it sends, 0, 1, 2, ... modulo 2^16, independently of
+//   the other side; the receiver counts the messages it missed (SeqGapCounter). The board's
+//   first message after a reset has seq 0.
+// * Types: host -> board 0x01..0x08, board -> host 0x81..0x86 (MsgType). Every layout is fixed
+//   except SAMPLES, whose length follows from its count field. A frame is dropped and counted
+//   (RxCounters) if it is truncated, too short for type + seq + crc, oversized, has a bad CRC,
+//   an unknown type (for the receiving side) or the wrong payload length for its type.
+//
+// Behaviour the board implements (docs/protocol.md §5)
+// ----------------------------------------------------
+// HELLO -> HELLO_RESP (echoing the nonce); GET_CONFIG / SET_CONFIG -> CONFIG (check result and
+// the configuration in effect; a rejected SET_CONFIG changes nothing); SAVE_CONFIG -> ACK once
+// the EEPROM write is verified (or NAK); SET_MODE -> ACK (or NAK); GET_STATUS -> STATUS;
+// SAMPLES -> one FRAME per block (lockstep) or FIFO (real time), NAK only on refusal; HEADING:
+// no reply. A request the board cannot honour gets NAK(reason, type and seq of the request).
+// FRAME: one per 100 Hz frame in live and HIL real-time mode, one per block in lockstep mode.
+//
+// API
+// ---
+// encode_xxx(msg, seq, out, cap) writes the whole wire frame (both delimiters) and returns its
+// length, or 0 if it does not fit in cap (kMaxWireFrame always fits) or a field cannot be
+// represented (a SAMPLES code > 1023, count > kMaxBlockCodes). Decoder::push(byte) returns true
+// when a complete valid message is available: type(), seq(), payload(), payload_len() are valid
+// until the next push(). parse_xxx(payload, len, &msg) checks the length (and SAMPLES's
+// structure) and fills msg; value ranges are checked apart (check_device_config, mode_valid).
+// All packing is byte by byte (no casts of structs, no alignment, no dependence on int width).
+#ifndef HC_FIRMWARE_CORE_PROTOCOL_HPP
+#define HC_FIRMWARE_CORE_PROTOCOL_HPP
+
+#include <stdint.h>
+
+#include "firmware/core/cobs.hpp"
+#include "firmware/core/crc16.hpp"
+#include "firmware/core/frame_pipeline.hpp"
+
+namespace hc {
+namespace proto {
+
+// Bumped on any change of a layout or of a message's meaning.
+static const uint16_t kProtocolVersion = 1;
+
+static const uint32_t kBaudRate = 500000;
+static const uint8_t kHeaderBytes = 3;  // type, seq
+static const uint8_t kCrcBytes = 2;
+static const uint8_t kMaxBlockCodes = 96;  // SAMPLES: codes per block (60 in the default schedule)
+static const uint8_t kSamplesHeaderBytes = 10;
+static const uint8_t kMaxPayload = 130;  // SAMPLES with 96 codes: 10 + 120
+static const uint8_t kMaxMessage = kHeaderBytes + kMaxPayload + kCrcBytes;  // 135
+static const uint8_t kMaxWireFrame = kMaxMessage + 1 + 2;  // COBS code byte + two 0x00: 138
+static const uint8_t kBuildIdBytes = 16;
+
+// Message types. Host -> board: 0x01..0x7F; board -> host: 0x81..0xFF.
+namespace msg {
+static const uint8_t kHello = 0x01;       // HelloReq
+static const uint8_t kGetConfig = 0x02;   // empty
+static const uint8_t kSetConfig = 0x03;   // DeviceConfig
+static const uint8_t kSaveConfig = 0x04;  // empty
+static const uint8_t kSetMode = 0x05;     // SetModeMsg
+static const uint8_t kSamples = 0x06;     // SamplesMsg
+static const uint8_t kHeading = 0x07;     // HeadingMsg
+static const uint8_t kGetStatus = 0x08;   // empty
+static const uint8_t kHelloResp = 0x81;   // HelloResp
+static const uint8_t kConfig = 0x82;      // ConfigMsg
+static const uint8_t kAck = 0x83;         // AckMsg
+static const uint8_t kNak = 0x84;         // NakMsg
+static const uint8_t kStatus = 0x85;      // StatusMsg
+static const uint8_t kFrame = 0x86;       // FrameMsg
+}  // namespace msg
+
+// Fixed payload lengths (SAMPLES: samples_payload_len(count)).
+static const uint8_t kHelloReqLen = 6;
+static const uint8_t kHelloRespLen = 31;
+static const uint8_t kDeviceConfigLen = 104;
+static const uint8_t kConfigMsgLen = 2 + kDeviceConfigLen;  // 106
+static const uint8_t kSetModeLen = 2;
+static const uint8_t kHeadingLen = 4;
+static const uint8_t kAckLen = 3;
+static const uint8_t kNakLen = 5;
+static const uint8_t kStatusLen = 64;
+static const uint8_t kFrameLen = 66;
+
+// Which side a Decoder receives for: the board accepts host -> board types and vice versa.
+static const uint8_t kSideBoard = 0;
+static const uint8_t kSideHost = 1;
+
+// Modes (DESIGN §5).
+static const uint8_t kModeIdle = 0;         // nothing sampled, no FRAME
+static const uint8_t kModeLive = 1;         // timer-driven ADC, FRAME at the board's 100 Hz
+static const uint8_t kModeHilRealtime = 2;  // same schedule, codes from the FIFO, board's 100 Hz
+static const uint8_t kModeHilLockstep = 3;  // one SAMPLES block in, one FRAME out
+inline bool mode_valid(uint8_t m) {
+  return m <= kModeHilLockstep;
+}
+
+// Heading source of Eq. 19.
+static const uint8_t kHeadingFixed = 0;     // DeviceConfig::heading_fixed_turns
+static const uint8_t kHeadingFromHost = 1;  // the last SAMPLES or HEADING message's heading
+
+// EEPROM status (HELLO_RESP, STATUS). Anything but kEepromOk means the defaults are in use.
+static const uint8_t kEepromOk = 0;          // configuration loaded from EEPROM
+static const uint8_t kEepromBlank = 1;       // erased (never saved): defaults
+static const uint8_t kEepromBadCrc = 2;      // image CRC wrong (e.g. reset mid-write): defaults
+static const uint8_t kEepromBadVersion = 3;  // image of another layout version: defaults
+static const uint8_t kEepromBadConfig = 4;   // CRC fine but check_device_config fails: defaults
+
+// NAK reasons.
+static const uint8_t kNakBadLength = 1;    // a known type with the wrong payload length
+static const uint8_t kNakUnknownType = 2;  // type not known to the board
+static const uint8_t kNakBadValue = 3;     // a field out of range; detail = its payload offset
+static const uint8_t kNakWrongMode = 4;    // not allowed in the current mode; detail = mode
+static const uint8_t kNakFifoFull = 5;     // SAMPLES block dropped: FIFO full; detail = 0
+static const uint8_t kNakEeprom = 6;       // EEPROM write did not verify
+static const uint8_t kNakBadBlock = 7;     // SAMPLES count does not match the schedule; detail = it
+
+// FRAME frame_flags (per frame; per-carrier flags are fw::kFlag*).
+static const uint8_t kFrameUnderrun = 0x01;  // real time: the FIFO ran dry during this frame
+static const uint8_t kFrameBlockGap = 0x02;  // this block's frame_index skipped some
+static const uint8_t kFrameDefaults = 0x04;  // running on defaults (EEPROM status != ok)
+static const uint8_t kFrameTxDrop = 0x08;    // a board message was dropped since the last FRAME
+
+// Configuration check codes beyond fw::check_config's 0..5 (CONFIG result).
+static const uint8_t kCheckBadMode = 16;           // boot_mode not a mode
+static const uint8_t kCheckBadAdcInput = 17;       // adc_input[first_bad] > 15
+static const uint8_t kCheckBadLockPin = 18;        // lock_pin[first_bad] not 2..69 or 0xFF
+static const uint8_t kCheckBadHeadingSource = 19;  // heading_source not kHeading*
+
+static const uint8_t kMegaAdcInputs = 16;  // ADC0..ADC15
+static const uint8_t kMegaMaxPin = 69;     // digital pins 0..69 (A0..A15 = 54..69)
+static const uint8_t kLockPinNone = 0xFF;  // no lock-detect line: the carrier counts as locked
+
+// ---------------------------------------------------------------------------------------------
+// Messages
+// ---------------------------------------------------------------------------------------------
+struct HelloReq {             // host -> board
+  uint16_t protocol_version;  // the host's kProtocolVersion (informative)
+  uint32_t nonce;             // echoed in HelloResp: matches a reply to its request
+};
+
+struct HelloResp {  // board -> host
+  uint32_t nonce;
+  uint16_t protocol_version;
+  uint8_t fw_major, fw_minor, fw_patch;
+  uint8_t build_id[kBuildIdBytes];  // ASCII, NUL-padded (git hash / date from the build)
+  uint8_t eeprom_status;            // kEeprom*
+  uint8_t mode;                     // kMode*, current
+  uint8_t reset_flags;              // MCUSR at boot: 1 power-on, 2 external, 4 brown-out, 8 WDT
+  uint8_t max_block_codes;          // largest SAMPLES count accepted
+  uint16_t fifo_capacity;           // codes the real-time FIFO holds
+};
+
+// Everything the board is configured with (SET_CONFIG, CONFIG, the EEPROM image's body).
+struct DeviceConfig {
+  fw::PipelineConfig pipeline;       // calibration (Q7.24), z_um, min_sum, sat_code, count
+  uint8_t boot_mode;                 // mode entered at power-up
+  uint8_t adc_input[fw::kChannels];  // ADC input (0..15) of channel ch = 3 carrier + photodiode
+  uint8_t lock_pin[fw::kCarriers];   // Mega pin of carrier k's lock-detect line, or kLockPinNone
+  uint8_t lock_active_high;          // bit k: carrier k's line is high when locked
+  uint8_t heading_source;            // kHeadingFixed / kHeadingFromHost
+  uint32_t heading_fixed_turns;      // Q0.32 turns, used with kHeadingFixed
+};
+
+struct ConfigMsg {      // board -> host: reply to GET_CONFIG and SET_CONFIG
+  uint8_t result;       // check_device_config's code for the request (GET_CONFIG: of the active)
+  uint8_t first_bad;    // its first_bad
+  DeviceConfig config;  // the configuration in effect after the request
+};
+
+struct SetModeMsg {
+  uint8_t mode;   // kMode*
+  uint8_t flags;  // kSetModeReset*
+};
+// Reset the error counters, the frame index and the block-gap tracking, flush the FIFO.
+static const uint8_t kSetModeReset = 0x01;
+
+struct SamplesHeader {
+  uint32_t frame_index;    // block sequence: consecutive within a run; echoed by its FRAME
+  uint32_t heading_turns;  // Q0.32 turns (used with kHeadingFromHost)
+  uint8_t lock_bits;       // bit k: carrier k locked (replaces the lock-detect pins in HIL)
+  uint8_t count;           // codes in the block, 0..kMaxBlockCodes
+};
+struct SamplesMsg {
+  SamplesHeader h;
+  uint16_t codes[kMaxBlockCodes];  // the frame's ADC codes in the firmware's schedule order
+};
+
+struct HeadingMsg {
+  uint32_t heading_turns;  // Q0.32 turns, for kHeadingFromHost in live mode
+};
+
+struct AckMsg {
+  uint8_t ref_type;  // type of the acknowledged request
+  uint16_t ref_seq;  // its seq
+};
+
+struct NakMsg {
+  uint8_t ref_type;
+  uint16_t ref_seq;
+  uint8_t reason;  // kNak*
+  uint8_t detail;  // reason-specific (see kNak*)
+};
+
+struct StatusMsg {  // counters are saturating, never wrap
+  uint32_t uptime_ms;
+  uint8_t mode;
+  uint8_t eeprom_status;
+  uint16_t fifo_level;  // codes
+  uint32_t frames_sent;
+  uint32_t blocks_received;
+  uint32_t max_cycles;  // worst frame processing time since reset, CPU cycles
+  uint32_t rx_ok, rx_crc, rx_truncated, rx_malformed, rx_oversized, rx_unknown_type,
+      rx_bad_length;    // the board's Decoder counters
+  uint32_t block_gaps;  // SAMPLES frame_index gaps (missing blocks)
+  uint32_t fifo_underruns, fifo_overflows;
+  uint32_t tx_drops;  // board messages not sent because the transmit buffer was full
+};
+
+struct CarrierResult {
+  uint8_t flags;  // fw::kFlag*
+  int32_t s_phi_q29, s_psi_q29;
+  int32_t x_um, y_um;  // after Eq. 19
+};
+
+struct FrameMsg {         // board -> host, every frame
+  uint32_t frame_index;   // HIL: the block's frame_index; live: frames since the mode started
+  uint32_t timestamp_us;  // board clock at the frame's end (wraps after 71.6 min)
+  uint32_t cycles;        // CPU cycles spent processing the frame
+  uint16_t fifo_level;    // codes left in the FIFO
+  uint8_t mode;
+  uint8_t frame_flags;     // kFrame*
+  uint32_t heading_turns;  // heading used for Eq. 19
+  // Saturating uint16 snapshots: rx_crc; rx_framing = truncated + malformed + oversized;
+  // rx_rejected = unknown type + bad length; block_gaps; fifo_underruns; tx_drops.
+  uint16_t rx_crc, rx_framing, rx_rejected, block_gaps, fifo_underruns, tx_drops;
+  CarrierResult carrier[fw::kCarriers];
+};
+
+// ---------------------------------------------------------------------------------------------
+// Little-endian byte access
+// ---------------------------------------------------------------------------------------------
+inline uint16_t get_u16(const uint8_t* p) {
+  return static_cast<uint16_t>(static_cast<unsigned>(p[0]) | (static_cast<unsigned>(p[1]) << 8));
+}
+inline uint32_t get_u32(const uint8_t* p) {
+  return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
+         (static_cast<uint32_t>(p[2]) << 16) | (static_cast<uint32_t>(p[3]) << 24);
+}
+// Two's complement without implementation-defined conversion: values >= 2^31 map to negatives.
+inline int32_t get_i32(const uint8_t* p) {
+  const uint32_t u = get_u32(p);
+  if (u <= UINT32_C(0x7FFFFFFF)) return static_cast<int32_t>(u);
+  return -static_cast<int32_t>(UINT32_C(0xFFFFFFFF) - u) - 1;
+}
+inline uint32_t i32_bits(int32_t v) {
+  return v >= 0 ? static_cast<uint32_t>(v) : UINT32_C(0xFFFFFFFF) - static_cast<uint32_t>(-(v + 1));
+}
+inline uint16_t sat_u16(uint32_t v) {
+  return v > 0xFFFFu ? static_cast<uint16_t>(0xFFFFu) : static_cast<uint16_t>(v);
+}
+inline void sat_inc(uint32_t* c) {
+  if (*c != UINT32_C(0xFFFFFFFF)) *c = *c + 1u;
+}
+
+// SAMPLES payload length for count codes: 10 + ceil(10 count / 8).
+inline uint16_t samples_payload_len(uint8_t count) {
+  return static_cast<uint16_t>(kSamplesHeaderBytes + (10u * count + 7u) / 8u);
+}
+
+// Code i of a packed 10-bit little-endian bit stream: code i is bits 10i .. 10i+9, bit j of the
+// stream is bit (j mod 8) of byte j / 8.
+inline uint16_t unpack_code(const uint8_t* packed, uint8_t i) {
+  const uint16_t bit = static_cast<uint16_t>(10u * i);
+  const uint8_t* p = packed + bit / 8u;
+  const unsigned shift = bit % 8u;  // 0, 2, 4 or 6: the code spans two bytes
+  const unsigned two = static_cast<unsigned>(p[0]) | (static_cast<unsigned>(p[1]) << 8);
+  return static_cast<uint16_t>((two >> shift) & 0x3FFu);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Encoding
+// ---------------------------------------------------------------------------------------------
+// Serialises one message straight into its wire frame: CRC and COBS are computed on the fly, so
+// no second buffer is needed (AVR RAM). Used by every encode_xxx; usable for new messages.
+class FrameWriter {
+ public:
+  FrameWriter(uint8_t* out, uint16_t cap, uint8_t type, uint16_t seq)
+      : out_(out),
+        cap_(cap),
+        cobs_(out + 1, cap > 2 ? static_cast<uint16_t>(cap - 2u) : 0),
+        crc_(kCrc16Init),
+        ok_(cap > 2) {
+    if (cap_ > 0) out_[0] = 0;
+    u8(type);
+    u16(seq);
+  }
+  void u8(uint8_t b) {
+    crc_ = crc16_update(crc_, b);
+    cobs_.put(b);
+  }
+  void u16(uint16_t v) {
+    u8(static_cast<uint8_t>(v & 0xFFu));
+    u8(static_cast<uint8_t>(v >> 8));
+  }
+  void u32(uint32_t v) {
+    u16(static_cast<uint16_t>(v & 0xFFFFu));
+    u16(static_cast<uint16_t>(v >> 16));
+  }
+  void i32(int32_t v) { u32(i32_bits(v)); }
+  void bytes(const uint8_t* p, uint8_t n) {
+    for (uint8_t i = 0; i < n; ++i) u8(p[i]);
+  }
+  void fail() { ok_ = false; }
+  // Appends the CRC, closes COBS, adds the trailing 0x00; the frame's length or 0.
+  uint16_t finish() {
+    const uint16_t crc = crc_;
+    cobs_.put(static_cast<uint8_t>(crc & 0xFFu));
+    cobs_.put(static_cast<uint8_t>(crc >> 8));
+    const uint16_t n = cobs_.finish();
+    if (!ok_ || n == 0 || n + 2u > cap_) return 0;
+    out_[n + 1u] = 0;
+    return static_cast<uint16_t>(n + 2u);
+  }
+
+ private:
+  uint8_t* out_;
+  uint16_t cap_;
+  CobsEncoder cobs_;
+  uint16_t crc_;
+  bool ok_;
+};
+
+inline void write_device_config(FrameWriter& w, const DeviceConfig& c) {
+  for (uint8_t k = 0; k < fw::kCarriers; ++k) {
+    const fw::AxisCoeffs* ax[2] = {&c.pipeline.cal[k].phi, &c.pipeline.cal[k].psi};
+    for (uint8_t a = 0; a < 2; ++a) {
+      w.i32(ax[a]->a1);
+      w.i32(ax[a]->a2);
+      w.i32(ax[a]->a3);
+      w.i32(ax[a]->a4);
+      w.i32(ax[a]->b);
+    }
+  }
+  w.i32(c.pipeline.z_um);
+  w.u16(c.pipeline.min_sum);
+  w.u16(c.pipeline.sat_code);
+  w.u8(c.pipeline.expected_count);
+  w.u8(c.boot_mode);
+  w.bytes(c.adc_input, fw::kChannels);
+  w.bytes(c.lock_pin, fw::kCarriers);
+  w.u8(c.lock_active_high);
+  w.u8(c.heading_source);
+  w.u32(c.heading_fixed_turns);
+}
+
+// A message without payload (GET_CONFIG, SAVE_CONFIG, GET_STATUS).
+inline uint16_t encode_empty(uint8_t type, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, type, seq);
+  return w.finish();
+}
+
+inline uint16_t encode_hello(const HelloReq& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kHello, seq);
+  w.u16(m.protocol_version);
+  w.u32(m.nonce);
+  return w.finish();
+}
+
+inline uint16_t encode_hello_resp(const HelloResp& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kHelloResp, seq);
+  w.u32(m.nonce);
+  w.u16(m.protocol_version);
+  w.u8(m.fw_major);
+  w.u8(m.fw_minor);
+  w.u8(m.fw_patch);
+  w.bytes(m.build_id, kBuildIdBytes);
+  w.u8(m.eeprom_status);
+  w.u8(m.mode);
+  w.u8(m.reset_flags);
+  w.u8(m.max_block_codes);
+  w.u16(m.fifo_capacity);
+  return w.finish();
+}
+
+inline uint16_t encode_set_config(const DeviceConfig& c, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kSetConfig, seq);
+  write_device_config(w, c);
+  return w.finish();
+}
+
+inline uint16_t encode_config(const ConfigMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kConfig, seq);
+  w.u8(m.result);
+  w.u8(m.first_bad);
+  write_device_config(w, m.config);
+  return w.finish();
+}
+
+inline uint16_t encode_set_mode(const SetModeMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kSetMode, seq);
+  w.u8(m.mode);
+  w.u8(m.flags);
+  return w.finish();
+}
+
+// 0 also if count > kMaxBlockCodes or a code > 1023. Pad bits of the last byte are 0.
+inline uint16_t encode_samples(const SamplesMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kSamples, seq);
+  w.u32(m.h.frame_index);
+  w.u32(m.h.heading_turns);
+  w.u8(m.h.lock_bits);
+  w.u8(m.h.count);
+  if (m.h.count > kMaxBlockCodes) return 0;
+  uint32_t acc = 0;  // bit accumulator, LSB first
+  uint8_t bits = 0;
+  for (uint8_t i = 0; i < m.h.count; ++i) {
+    if (m.codes[i] > fw::kAdcMax) w.fail();
+    acc |= static_cast<uint32_t>(m.codes[i] & 0x3FFu) << bits;
+    bits = static_cast<uint8_t>(bits + 10u);
+    while (bits >= 8) {
+      w.u8(static_cast<uint8_t>(acc & 0xFFu));
+      acc >>= 8;
+      bits = static_cast<uint8_t>(bits - 8u);
+    }
+  }
+  if (bits > 0) w.u8(static_cast<uint8_t>(acc & 0xFFu));
+  return w.finish();
+}
+
+inline uint16_t encode_heading(const HeadingMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kHeading, seq);
+  w.u32(m.heading_turns);
+  return w.finish();
+}
+
+inline uint16_t encode_ack(const AckMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kAck, seq);
+  w.u8(m.ref_type);
+  w.u16(m.ref_seq);
+  return w.finish();
+}
+
+inline uint16_t encode_nak(const NakMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kNak, seq);
+  w.u8(m.ref_type);
+  w.u16(m.ref_seq);
+  w.u8(m.reason);
+  w.u8(m.detail);
+  return w.finish();
+}
+
+inline uint16_t encode_status(const StatusMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kStatus, seq);
+  w.u32(m.uptime_ms);
+  w.u8(m.mode);
+  w.u8(m.eeprom_status);
+  w.u16(m.fifo_level);
+  w.u32(m.frames_sent);
+  w.u32(m.blocks_received);
+  w.u32(m.max_cycles);
+  w.u32(m.rx_ok);
+  w.u32(m.rx_crc);
+  w.u32(m.rx_truncated);
+  w.u32(m.rx_malformed);
+  w.u32(m.rx_oversized);
+  w.u32(m.rx_unknown_type);
+  w.u32(m.rx_bad_length);
+  w.u32(m.block_gaps);
+  w.u32(m.fifo_underruns);
+  w.u32(m.fifo_overflows);
+  w.u32(m.tx_drops);
+  return w.finish();
+}
+
+inline uint16_t encode_frame(const FrameMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kFrame, seq);
+  w.u32(m.frame_index);
+  w.u32(m.timestamp_us);
+  w.u32(m.cycles);
+  w.u16(m.fifo_level);
+  w.u8(m.mode);
+  w.u8(m.frame_flags);
+  w.u32(m.heading_turns);
+  w.u16(m.rx_crc);
+  w.u16(m.rx_framing);
+  w.u16(m.rx_rejected);
+  w.u16(m.block_gaps);
+  w.u16(m.fifo_underruns);
+  w.u16(m.tx_drops);
+  for (uint8_t k = 0; k < fw::kCarriers; ++k) {
+    const CarrierResult& c = m.carrier[k];
+    w.u8(c.flags);
+    w.i32(c.s_phi_q29);
+    w.i32(c.s_psi_q29);
+    w.i32(c.x_um);
+    w.i32(c.y_um);
+  }
+  return w.finish();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Decoding
+// ---------------------------------------------------------------------------------------------
+// Receive counters, saturating. Every frame ending in 0x00 (empty ones aside) lands in exactly
+// one of them.
+struct RxCounters {
+  uint32_t ok;            // valid messages delivered
+  uint32_t crc;           // CRC mismatch
+  uint32_t truncated;     // the 0x00 came inside a COBS block (bytes lost or frame cut short)
+  uint32_t malformed;     // valid COBS, but fewer than 5 bytes (no room for type, seq, CRC)
+  uint32_t oversized;     // more than kMaxMessage bytes before the 0x00
+  uint32_t unknown_type;  // CRC fine, type not one the receiving side accepts
+  uint32_t bad_length;    // CRC fine, payload length wrong for the type
+};
+
+// Payload length a known type must have, given its payload (SAMPLES: from its count byte);
+// -1 for a type the side does not receive, -2 if the length can not be right (SAMPLES count
+// missing or > kMaxBlockCodes).
+inline int16_t expected_payload_len(uint8_t side, uint8_t type, const uint8_t* payload,
+                                    uint16_t len) {
+  if (side == kSideBoard) {
+    switch (type) {
+      case msg::kHello:
+        return kHelloReqLen;
+      case msg::kGetConfig:
+        return 0;
+      case msg::kSetConfig:
+        return kDeviceConfigLen;
+      case msg::kSaveConfig:
+        return 0;
+      case msg::kSetMode:
+        return kSetModeLen;
+      case msg::kSamples:
+        if (len < kSamplesHeaderBytes || payload[9] > kMaxBlockCodes) return -2;
+        return static_cast<int16_t>(samples_payload_len(payload[9]));
+      case msg::kHeading:
+        return kHeadingLen;
+      case msg::kGetStatus:
+        return 0;
+      default:
+        return -1;
+    }
+  }
+  switch (type) {
+    case msg::kHelloResp:
+      return kHelloRespLen;
+    case msg::kConfig:
+      return kConfigMsgLen;
+    case msg::kAck:
+      return kAckLen;
+    case msg::kNak:
+      return kNakLen;
+    case msg::kStatus:
+      return kStatusLen;
+    case msg::kFrame:
+      return kFrameLen;
+    default:
+      return -1;
+  }
+}
+
+// Streaming decoder: push() every received byte; true means a valid message is available.
+// RAM: kMaxMessage + 36 bytes.
+class Decoder {
+ public:
+  explicit Decoder(uint8_t side) : side_(side), ready_(false), rej_type_(0), rej_seq_(0) {
+    reset_counters();
+  }
+
+  bool push(uint8_t b) {
+    ready_ = false;
+    const uint8_t r = static_cast<uint8_t>(cobs_.push(b));
+    if (r == Cobs::kNone) return false;
+    if (r == Cobs::kTruncated) {
+      sat_inc(&c_.truncated);
+      return false;
+    }
+    if (r == Cobs::kOversized) {
+      sat_inc(&c_.oversized);
+      return false;
+    }
+    const uint8_t* d = cobs_.data();
+    const uint16_t n = cobs_.length();
+    if (n < kHeaderBytes + kCrcBytes) {
+      sat_inc(&c_.malformed);
+      return false;
+    }
+    const uint16_t body = static_cast<uint16_t>(n - kCrcBytes);
+    if (crc16(d, body) != get_u16(d + body)) {
+      sat_inc(&c_.crc);
+      return false;
+    }
+    const uint16_t plen = static_cast<uint16_t>(body - kHeaderBytes);
+    const int16_t want = expected_payload_len(side_, d[0], d + kHeaderBytes, plen);
+    if (want < 0 && want != -2) {
+      reject(d);
+      sat_inc(&c_.unknown_type);
+      return false;
+    }
+    if (want != static_cast<int16_t>(plen)) {
+      reject(d);
+      sat_inc(&c_.bad_length);
+      return false;
+    }
+    sat_inc(&c_.ok);
+    ready_ = true;
+    return true;
+  }
+
+  // The last message (valid after push() returned true, until the next push()).
+  bool ready() const { return ready_; }
+  uint8_t type() const { return cobs_.data()[0]; }
+  uint16_t seq() const { return get_u16(cobs_.data() + 1); }
+  const uint8_t* payload() const { return cobs_.data() + kHeaderBytes; }
+  uint8_t payload_len() const {
+    return static_cast<uint8_t>(cobs_.length() - kHeaderBytes - kCrcBytes);
+  }
+
+  const RxCounters& counters() const { return c_; }
+  void reset_counters() {
+    RxCounters z = {0, 0, 0, 0, 0, 0, 0};
+    c_ = z;
+  }
+  // Type and seq of the last frame dropped as unknown type or bad length (its CRC was good, so
+  // these are trustworthy): for the NAK the board answers it with.
+  uint8_t rejected_type() const { return rej_type_; }
+  uint16_t rejected_seq() const { return rej_seq_; }
+
+ private:
+  typedef CobsDecoder<kMaxMessage> Cobs;
+  void reject(const uint8_t* d) {
+    rej_type_ = d[0];
+    rej_seq_ = get_u16(d + 1);
+  }
+
+  Cobs cobs_;
+  RxCounters c_;
+  uint8_t side_;
+  bool ready_;
+  uint8_t rej_type_;
+  uint16_t rej_seq_;
+};
+
+// Counts messages missing from a sequence (header seq: T = uint16_t; SAMPLES frame_index:
+// T = uint32_t). observe() returns how many were skipped before this one (0 if it was the next
+// expected, or the first, or a repeat / older one: those count in repeats()).
+template <typename T>
+class SeqGapCounter {
+ public:
+  SeqGapCounter() { reset(); }
+  void reset() {
+    started_ = false;
+    next_ = 0;
+    missing_ = 0;
+    gaps_ = 0;
+    repeats_ = 0;
+  }
+  T observe(T seq) {
+    if (!started_) {
+      started_ = true;
+      next_ = static_cast<T>(seq + 1u);
+      return 0;
+    }
+    const T skipped = static_cast<T>(seq - next_);  // modulo 2^bits
+    const T half = static_cast<T>(static_cast<T>(~static_cast<T>(0)) / 2u);
+    if (skipped > half) {  // behind the expected one: repeat or reordering
+      sat_inc(&repeats_);
+      return 0;
+    }
+    next_ = static_cast<T>(seq + 1u);
+    if (skipped == 0) return 0;
+    sat_inc(&gaps_);
+    missing_ = missing_ + skipped < missing_ ? UINT32_C(0xFFFFFFFF)
+                                             : static_cast<uint32_t>(missing_ + skipped);
+    return skipped;
+  }
+  uint32_t missing() const { return missing_; }  // messages skipped in total
+  uint32_t gaps() const { return gaps_; }        // times a skip was seen
+  uint32_t repeats() const { return repeats_; }
+
+ private:
+  bool started_;
+  T next_;
+  uint32_t missing_;
+  uint32_t gaps_;
+  uint32_t repeats_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Parsing (payload as delivered by Decoder). False if the length is wrong for the layout.
+// ---------------------------------------------------------------------------------------------
+inline const uint8_t* read_device_config(const uint8_t* p, DeviceConfig* c) {
+  for (uint8_t k = 0; k < fw::kCarriers; ++k) {
+    fw::AxisCoeffs* ax[2] = {&c->pipeline.cal[k].phi, &c->pipeline.cal[k].psi};
+    for (uint8_t a = 0; a < 2; ++a) {
+      ax[a]->a1 = get_i32(p);
+      ax[a]->a2 = get_i32(p + 4);
+      ax[a]->a3 = get_i32(p + 8);
+      ax[a]->a4 = get_i32(p + 12);
+      ax[a]->b = get_i32(p + 16);
+      p += 20;
+    }
+  }
+  c->pipeline.z_um = get_i32(p);
+  c->pipeline.min_sum = get_u16(p + 4);
+  c->pipeline.sat_code = get_u16(p + 6);
+  c->pipeline.expected_count = p[8];
+  c->boot_mode = p[9];
+  for (uint8_t i = 0; i < fw::kChannels; ++i) c->adc_input[i] = p[10 + i];
+  for (uint8_t k = 0; k < fw::kCarriers; ++k) c->lock_pin[k] = p[16 + k];
+  c->lock_active_high = p[18];
+  c->heading_source = p[19];
+  c->heading_fixed_turns = get_u32(p + 20);
+  return p + 24;
+}
+
+inline bool parse_hello(const uint8_t* p, uint16_t len, HelloReq* m) {
+  if (len != kHelloReqLen) return false;
+  m->protocol_version = get_u16(p);
+  m->nonce = get_u32(p + 2);
+  return true;
+}
+
+inline bool parse_hello_resp(const uint8_t* p, uint16_t len, HelloResp* m) {
+  if (len != kHelloRespLen) return false;
+  m->nonce = get_u32(p);
+  m->protocol_version = get_u16(p + 4);
+  m->fw_major = p[6];
+  m->fw_minor = p[7];
+  m->fw_patch = p[8];
+  for (uint8_t i = 0; i < kBuildIdBytes; ++i) m->build_id[i] = p[9 + i];
+  m->eeprom_status = p[25];
+  m->mode = p[26];
+  m->reset_flags = p[27];
+  m->max_block_codes = p[28];
+  m->fifo_capacity = get_u16(p + 29);
+  return true;
+}
+
+inline bool parse_set_config(const uint8_t* p, uint16_t len, DeviceConfig* c) {
+  if (len != kDeviceConfigLen) return false;
+  read_device_config(p, c);
+  return true;
+}
+
+inline bool parse_config(const uint8_t* p, uint16_t len, ConfigMsg* m) {
+  if (len != kConfigMsgLen) return false;
+  m->result = p[0];
+  m->first_bad = p[1];
+  read_device_config(p + 2, &m->config);
+  return true;
+}
+
+inline bool parse_set_mode(const uint8_t* p, uint16_t len, SetModeMsg* m) {
+  if (len != kSetModeLen) return false;
+  m->mode = p[0];
+  m->flags = p[1];
+  return true;
+}
+
+// Header only, codes left in place (read them with unpack_code(p + kSamplesHeaderBytes, i)):
+// what the firmware uses to move codes straight into its FIFO. Checks count <= kMaxBlockCodes,
+// the length, and that the pad bits of the last byte are 0.
+inline bool parse_samples_header(const uint8_t* p, uint16_t len, SamplesHeader* h) {
+  if (len < kSamplesHeaderBytes) return false;
+  const uint8_t count = p[9];
+  if (count > kMaxBlockCodes || len != samples_payload_len(count)) return false;
+  const unsigned pad = (10u * count) % 8u;
+  if (pad != 0 && (p[len - 1u] >> pad) != 0) return false;
+  h->frame_index = get_u32(p);
+  h->heading_turns = get_u32(p + 4);
+  h->lock_bits = p[8];
+  h->count = count;
+  return true;
+}
+
+inline bool parse_samples(const uint8_t* p, uint16_t len, SamplesMsg* m) {
+  if (!parse_samples_header(p, len, &m->h)) return false;
+  for (uint8_t i = 0; i < m->h.count; ++i) m->codes[i] = unpack_code(p + kSamplesHeaderBytes, i);
+  return true;
+}
+
+inline bool parse_heading(const uint8_t* p, uint16_t len, HeadingMsg* m) {
+  if (len != kHeadingLen) return false;
+  m->heading_turns = get_u32(p);
+  return true;
+}
+
+inline bool parse_ack(const uint8_t* p, uint16_t len, AckMsg* m) {
+  if (len != kAckLen) return false;
+  m->ref_type = p[0];
+  m->ref_seq = get_u16(p + 1);
+  return true;
+}
+
+inline bool parse_nak(const uint8_t* p, uint16_t len, NakMsg* m) {
+  if (len != kNakLen) return false;
+  m->ref_type = p[0];
+  m->ref_seq = get_u16(p + 1);
+  m->reason = p[3];
+  m->detail = p[4];
+  return true;
+}
+
+inline bool parse_status(const uint8_t* p, uint16_t len, StatusMsg* m) {
+  if (len != kStatusLen) return false;
+  m->uptime_ms = get_u32(p);
+  m->mode = p[4];
+  m->eeprom_status = p[5];
+  m->fifo_level = get_u16(p + 6);
+  m->frames_sent = get_u32(p + 8);
+  m->blocks_received = get_u32(p + 12);
+  m->max_cycles = get_u32(p + 16);
+  m->rx_ok = get_u32(p + 20);
+  m->rx_crc = get_u32(p + 24);
+  m->rx_truncated = get_u32(p + 28);
+  m->rx_malformed = get_u32(p + 32);
+  m->rx_oversized = get_u32(p + 36);
+  m->rx_unknown_type = get_u32(p + 40);
+  m->rx_bad_length = get_u32(p + 44);
+  m->block_gaps = get_u32(p + 48);
+  m->fifo_underruns = get_u32(p + 52);
+  m->fifo_overflows = get_u32(p + 56);
+  m->tx_drops = get_u32(p + 60);
+  return true;
+}
+
+inline bool parse_frame(const uint8_t* p, uint16_t len, FrameMsg* m) {
+  if (len != kFrameLen) return false;
+  m->frame_index = get_u32(p);
+  m->timestamp_us = get_u32(p + 4);
+  m->cycles = get_u32(p + 8);
+  m->fifo_level = get_u16(p + 12);
+  m->mode = p[14];
+  m->frame_flags = p[15];
+  m->heading_turns = get_u32(p + 16);
+  m->rx_crc = get_u16(p + 20);
+  m->rx_framing = get_u16(p + 22);
+  m->rx_rejected = get_u16(p + 24);
+  m->block_gaps = get_u16(p + 26);
+  m->fifo_underruns = get_u16(p + 28);
+  m->tx_drops = get_u16(p + 30);
+  const uint8_t* c = p + 32;
+  for (uint8_t k = 0; k < fw::kCarriers; ++k, c += 17) {
+    m->carrier[k].flags = c[0];
+    m->carrier[k].s_phi_q29 = get_i32(c + 1);
+    m->carrier[k].s_psi_q29 = get_i32(c + 5);
+    m->carrier[k].x_um = get_i32(c + 9);
+    m->carrier[k].y_um = get_i32(c + 13);
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Configuration helpers
+// ---------------------------------------------------------------------------------------------
+// Defaults: fw::default_config(), idle at power-up, channel ch on ADC input ch (A0..A5), lock
+// detect of carrier 0 / 1 on pins 2 / 3 active high, fixed heading 0.
+inline DeviceConfig default_device_config() {
+  DeviceConfig c;
+  c.pipeline = fw::default_config();
+  c.boot_mode = kModeIdle;
+  for (uint8_t i = 0; i < fw::kChannels; ++i) c.adc_input[i] = i;
+  c.lock_pin[0] = 2;
+  c.lock_pin[1] = 3;
+  c.lock_active_high = 0x03;
+  c.heading_source = kHeadingFixed;
+  c.heading_fixed_turns = 0;
+  return c;
+}
+
+// fw::check_config's codes (0 ok .. 5), then kCheckBad* for the fields added here.
+inline uint8_t check_device_config(const DeviceConfig& c, uint8_t* first_bad) {
+  const uint8_t r = fw::check_config(c.pipeline, first_bad);
+  if (r != fw::kCheckOk) return r;
+  if (!mode_valid(c.boot_mode)) return kCheckBadMode;
+  for (uint8_t i = 0; i < fw::kChannels; ++i) {
+    if (c.adc_input[i] >= kMegaAdcInputs) {
+      *first_bad = i;
+      return kCheckBadAdcInput;
+    }
+  }
+  for (uint8_t k = 0; k < fw::kCarriers; ++k) {
+    const uint8_t pin = c.lock_pin[k];
+    if (pin != kLockPinNone && (pin < 2 || pin > kMegaMaxPin)) {  // 0, 1: UART0
+      *first_bad = k;
+      return kCheckBadLockPin;
+    }
+  }
+  if (c.heading_source != kHeadingFixed && c.heading_source != kHeadingFromHost) {
+    return kCheckBadHeadingSource;
+  }
+  return fw::kCheckOk;
+}
+
+// The FRAME fields of one carrier from the pipeline's output.
+inline CarrierResult carrier_result(const fw::CarrierOutput& o) {
+  CarrierResult r;
+  r.flags = o.flags;
+  r.s_phi_q29 = o.s_phi_q29;
+  r.s_psi_q29 = o.s_psi_q29;
+  r.x_um = o.x_um;
+  r.y_um = o.y_um;
+  return r;
+}
+
+}  // namespace proto
+}  // namespace hc
+
+#endif  // HC_FIRMWARE_CORE_PROTOCOL_HPP
