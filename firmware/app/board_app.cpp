@@ -1,0 +1,328 @@
+#include "firmware/app/board_app.hpp"
+
+#include "firmware/version.hpp"
+
+namespace hc {
+namespace fw {
+
+BoardApp::BoardApp(const Hal& hal, ConfigStore* store)
+    : hal_(hal),
+      store_(store),
+      rx_(proto::kSideBoard),
+      cfg_(proto::default_device_config()),
+      tx_seq_(0),
+      mode_(proto::kModeIdle),
+      eeprom_status_(proto::kEepromBlank),
+      waiting_prefill_(false),
+      tx_drop_pending_(false),
+      tx_drops_seen_(0),
+      heading_host_(0),
+      frames_sent_(0),
+      blocks_received_(0),
+      max_cycles_(0),
+      fifo_underruns_(0),
+      fifo_overflows_(0),
+      rx_rejected_seen_(0) {}
+
+void BoardApp::begin() {
+  eeprom_status_ = store_->load(&cfg_);
+  set_mode(cfg_.boot_mode, true);
+}
+
+void BoardApp::reset_counters() {
+  rx_.reset_counters();
+  rx_rejected_seen_ = 0;
+  block_gaps_.reset();
+  frames_sent_ = 0;
+  blocks_received_ = 0;
+  max_cycles_ = 0;
+  fifo_underruns_ = 0;
+  fifo_overflows_ = 0;
+}
+
+void BoardApp::on_byte(uint8_t b) {
+  if (rx_.push(b)) {
+    handle();
+    return;
+  }
+  // A frame with a good CRC but an unknown type or a wrong length: tell the host which one.
+  const proto::RxCounters& c = rx_.counters();
+  const uint32_t rejected = c.unknown_type + c.bad_length;
+  if (rejected != rx_rejected_seen_) {
+    const bool unknown =
+        c.unknown_type != 0 &&
+        proto::expected_payload_len(proto::kSideBoard, rx_.rejected_type(), 0, 0) == -1;
+    rx_rejected_seen_ = rejected;
+    send_nak(rx_.rejected_type(), rx_.rejected_seq(),
+             unknown ? proto::kNakUnknownType : proto::kNakBadLength, 0);
+  }
+}
+
+bool BoardApp::emit(uint16_t n) {
+  if (n == 0) return false;  // cannot happen for the fixed layouts: kMaxWireFrame fits all
+  tx_seq_ = static_cast<uint16_t>(tx_seq_ + 1u);
+  return hal_.send(tx_, n);
+}
+
+void BoardApp::send_ack() {
+  proto::AckMsg a;
+  a.ref_type = rx_.type();
+  a.ref_seq = rx_.seq();
+  emit(proto::encode_ack(a, tx_seq_, tx_, sizeof tx_));
+}
+
+void BoardApp::send_nak(uint8_t type, uint16_t seq, uint8_t reason, uint8_t detail) {
+  proto::NakMsg m;
+  m.ref_type = type;
+  m.ref_seq = seq;
+  m.reason = reason;
+  m.detail = detail;
+  emit(proto::encode_nak(m, tx_seq_, tx_, sizeof tx_));
+}
+
+void BoardApp::send_config(uint8_t result, uint8_t first_bad) {
+  proto::ConfigMsg m;
+  m.result = result;
+  m.first_bad = first_bad;
+  m.config = cfg_;
+  emit(proto::encode_config(m, tx_seq_, tx_, sizeof tx_));
+}
+
+void BoardApp::send_hello(uint32_t nonce) {
+  proto::HelloResp h;
+  h.nonce = nonce;
+  h.protocol_version = proto::kProtocolVersion;
+  h.fw_major = kFirmwareVersionMajor;
+  h.fw_minor = kFirmwareVersionMinor;
+  h.fw_patch = kFirmwareVersionPatch;
+  bool end = false;
+  for (uint8_t i = 0; i < proto::kBuildIdBytes; ++i) {
+    const char ch = i + 1u < sizeof kFirmwareBuildId ? kFirmwareBuildId[i] : '\0';
+    if (ch == '\0') end = true;
+    h.build_id[i] = end ? 0 : static_cast<uint8_t>(ch);
+  }
+  h.eeprom_status = eeprom_status_;
+  h.mode = mode_;
+  h.reset_flags = hal_.reset_flags;
+  h.max_block_codes = kConversionsPerFrame;
+  h.fifo_capacity = static_cast<uint16_t>(kBlockFifoDepth * kConversionsPerFrame);
+  emit(proto::encode_hello_resp(h, tx_seq_, tx_, sizeof tx_));
+}
+
+void BoardApp::send_status() {
+  const proto::RxCounters& c = rx_.counters();
+  proto::StatusMsg s;
+  s.uptime_ms = hal_.millis();
+  s.mode = mode_;
+  s.eeprom_status = eeprom_status_;
+  s.fifo_level = fifo_level_codes();
+  s.frames_sent = frames_sent_;
+  s.blocks_received = blocks_received_;
+  s.max_cycles = max_cycles_;
+  s.rx_ok = c.ok;
+  s.rx_crc = c.crc;
+  s.rx_truncated = c.truncated;
+  s.rx_malformed = c.malformed;
+  s.rx_oversized = c.oversized;
+  s.rx_unknown_type = c.unknown_type;
+  s.rx_bad_length = c.bad_length;
+  s.block_gaps = block_gaps_.missing();
+  s.fifo_underruns = fifo_underruns_;
+  s.fifo_overflows = fifo_overflows_;
+  s.tx_drops = hal_.tx_drops();
+  emit(proto::encode_status(s, tx_seq_, tx_, sizeof tx_));
+}
+
+void BoardApp::set_mode(uint8_t mode, bool reset) {
+  hal_.schedule_stop();
+  FrameInputs stale;
+  hal_.take_frame(&stale);  // a frame closed just before the stop belongs to the old mode
+  fifo_.clear();            // the consumer (slot ISR) is stopped
+  if (reset) reset_counters();
+  mode_ = mode;
+  waiting_prefill_ = false;
+  if (mode == proto::kModeLive) {
+    hal_.schedule_start(SlotEngine::kSourceAdc, cfg_, &fifo_);
+  } else if (mode == proto::kModeHilRealtime) {
+    waiting_prefill_ = true;
+  }
+}
+
+void BoardApp::handle() {
+  const uint8_t type = rx_.type();
+  const uint8_t* p = rx_.payload();
+  const uint8_t n = rx_.payload_len();
+  const bool timer_mode = mode_ == proto::kModeLive || mode_ == proto::kModeHilRealtime;
+  switch (type) {
+    case proto::msg::kHello: {
+      proto::HelloReq h;
+      if (proto::parse_hello(p, n, &h)) send_hello(h.nonce);
+      break;
+    }
+    case proto::msg::kGetConfig: {
+      uint8_t bad = 0;
+      const uint8_t r = proto::check_device_config(cfg_, &bad);
+      send_config(r, bad);
+      break;
+    }
+    case proto::msg::kSetConfig: {
+      if (timer_mode) {
+        send_nak(type, rx_.seq(), proto::kNakWrongMode, mode_);
+        break;
+      }
+      proto::DeviceConfig c;
+      if (!proto::parse_set_config(p, n, &c)) break;  // the decoder checked the length
+      uint8_t bad = 0;
+      const uint8_t r = proto::check_device_config(c, &bad);
+      if (r == kCheckOk) cfg_ = c;
+      send_config(r, bad);
+      break;
+    }
+    case proto::msg::kSaveConfig:
+      if (timer_mode) {
+        send_nak(type, rx_.seq(), proto::kNakWrongMode, mode_);
+      } else if (store_->save(cfg_)) {
+        eeprom_status_ = proto::kEepromOk;
+        send_ack();
+      } else {
+        send_nak(type, rx_.seq(), proto::kNakEeprom, 0);
+      }
+      break;
+    case proto::msg::kSetMode: {
+      proto::SetModeMsg m;
+      if (!proto::parse_set_mode(p, n, &m)) break;
+      if (!proto::mode_valid(m.mode)) {
+        send_nak(type, rx_.seq(), proto::kNakBadValue, 0);
+        break;
+      }
+      set_mode(m.mode, (m.flags & proto::kSetModeReset) != 0);
+      send_ack();
+      break;
+    }
+    case proto::msg::kSamples:
+      on_samples();
+      break;
+    case proto::msg::kHeading: {
+      proto::HeadingMsg h;
+      if (proto::parse_heading(p, n, &h)) heading_host_ = h.heading_turns;
+      break;
+    }
+    case proto::msg::kGetStatus:
+      send_status();
+      break;
+    default:
+      break;  // the decoder only delivers the board's types
+  }
+}
+
+void BoardApp::on_samples() {
+  const uint8_t* p = rx_.payload();
+  proto::SamplesHeader h;
+  if (!proto::parse_samples_header(p, rx_.payload_len(), &h)) {
+    send_nak(proto::msg::kSamples, rx_.seq(), proto::kNakBadValue,
+             static_cast<uint8_t>(rx_.payload_len() - 1u));  // non-zero pad bits
+    return;
+  }
+  if (mode_ != proto::kModeHilRealtime && mode_ != proto::kModeHilLockstep) {
+    send_nak(proto::msg::kSamples, rx_.seq(), proto::kNakWrongMode, mode_);
+    return;
+  }
+  if (h.count != kConversionsPerFrame) {
+    send_nak(proto::msg::kSamples, rx_.seq(), proto::kNakBadBlock, h.count);
+    return;
+  }
+  proto::sat_inc(&blocks_received_);
+  const bool gap = block_gaps_.observe(h.frame_index) != 0;
+  heading_host_ = h.heading_turns;
+  const uint8_t* packed = p + proto::kSamplesHeaderBytes;
+  if (mode_ == proto::kModeHilLockstep) {
+    FrameInputs in;
+    in.acc.reset();
+    for (uint8_t i = 0; i < kConversionsPerFrame; ++i) {
+      in.acc.add(static_cast<uint8_t>(i % kChannels), proto::unpack_code(packed, i));
+    }
+    in.lock_bits = h.lock_bits;
+    in.heading_turns = h.heading_turns;
+    in.input_flags = 0;
+    in.fifo_level = 0;
+    in.frame_index = h.frame_index;
+    in.gap_before = gap;
+    in.t_us = hal_.micros();
+    const uint32_t heading =
+        cfg_.heading_source == proto::kHeadingFromHost ? h.heading_turns : cfg_.heading_fixed_turns;
+    send_frame(in, heading, 0);
+    return;
+  }
+  SampleBlock* b = fifo_.reserve();
+  if (!b) {
+    proto::sat_inc(&fifo_overflows_);
+    send_nak(proto::msg::kSamples, rx_.seq(), proto::kNakFifoFull, 0);
+    return;
+  }
+  for (uint8_t i = 0; i < kConversionsPerFrame; ++i) b->code[i] = proto::unpack_code(packed, i);
+  b->frame_index = h.frame_index;
+  b->heading_turns = h.heading_turns;
+  b->lock_bits = h.lock_bits;
+  b->gap_before = gap;
+  fifo_.commit();
+  if (waiting_prefill_ && fifo_.level() >= kRealtimePrefill) {
+    waiting_prefill_ = false;
+    hal_.schedule_start(SlotEngine::kSourceFifo, cfg_, &fifo_);
+  }
+}
+
+void BoardApp::poll() {
+  FrameInputs in;
+  if (!hal_.take_frame(&in)) return;
+  uint8_t flags = 0;
+  if (in.input_flags & kInputUnderrun) {
+    flags |= proto::kFrameUnderrun;
+    proto::sat_inc(&fifo_underruns_);
+  }
+  uint32_t heading = cfg_.heading_fixed_turns;
+  if (cfg_.heading_source == proto::kHeadingFromHost) {
+    heading = mode_ == proto::kModeHilRealtime && !(in.input_flags & kInputUnderrun)
+                  ? in.heading_turns
+                  : heading_host_;
+  }
+  send_frame(in, heading, flags);
+}
+
+void BoardApp::send_frame(const FrameInputs& in, uint32_t heading, uint8_t extra_flags) {
+  const bool locked[kCarriers] = {(in.lock_bits & 1u) != 0, (in.lock_bits & 2u) != 0};
+  FrameOutput out;
+  const uint32_t t0 = hal_.cycles();
+  process_frame(cfg_.pipeline, in.acc, locked, heading, out);
+  const uint32_t t1 = hal_.cycles();
+  const uint32_t raw = t1 - t0;
+  const uint32_t cycles = raw > hal_.probe_overhead ? raw - hal_.probe_overhead : 0;
+  if (cycles > max_cycles_) max_cycles_ = cycles;
+
+  const proto::RxCounters& c = rx_.counters();
+  proto::FrameMsg m;
+  m.frame_index = in.frame_index;
+  m.timestamp_us = in.t_us;
+  m.cycles = cycles;
+  m.fifo_level = static_cast<uint16_t>(in.fifo_level * kConversionsPerFrame);
+  m.mode = mode_;
+  m.frame_flags = extra_flags;
+  if (in.gap_before) m.frame_flags |= proto::kFrameBlockGap;
+  if (eeprom_status_ != proto::kEepromOk) m.frame_flags |= proto::kFrameDefaults;
+  const uint16_t drops = hal_.tx_drops();
+  if (drops != tx_drops_seen_) {
+    m.frame_flags |= proto::kFrameTxDrop;
+    tx_drops_seen_ = drops;
+  }
+  m.heading_turns = heading;
+  m.rx_crc = proto::sat_u16(c.crc);
+  m.rx_framing = proto::sat_u16(c.truncated + c.malformed + c.oversized);
+  m.rx_rejected = proto::sat_u16(c.unknown_type + c.bad_length);
+  m.block_gaps = proto::sat_u16(block_gaps_.missing());
+  m.fifo_underruns = proto::sat_u16(fifo_underruns_);
+  m.tx_drops = drops;
+  for (uint8_t k = 0; k < kCarriers; ++k) m.carrier[k] = proto::carrier_result(out.carrier[k]);
+  if (emit(proto::encode_frame(m, tx_seq_, tx_, sizeof tx_))) proto::sat_inc(&frames_sent_);
+}
+
+}  // namespace fw
+}  // namespace hc

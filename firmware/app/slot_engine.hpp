@@ -1,0 +1,220 @@
+// The 125 us slot schedule shared by live and HIL real-time mode, and the FIFO of sample blocks
+// that feeds HIL real-time mode. Pure C++ (gnu++11, no C++ library): the AVR drivers call it from
+// the Timer1 and ADC interrupts, host tests call it directly.
+//
+// Schedule (dsp/adc.hpp's AdcSchedule default): a slot every 125 us (Timer1 compare at 8 kHz,
+// 2000 CPU cycles); a round is 8 slots, channels {0, 1, 2, 3, 4, 5, idle, idle} (channel =
+// 3 * carrier + photodiode); 10 rounds make one 10 ms frame: 80 slots, 60 conversions, 10 per
+// channel. Conversion index within a frame (the order of a SAMPLES block's codes) =
+// 6 * round + position.
+//
+// Concurrency: one producer and one consumer per queue, each index a single byte written by one
+// side only (atomic on the AVR); data is written before the index that publishes it, with a
+// compiler barrier between (hc_fw_barrier).
+#ifndef HC_FIRMWARE_APP_SLOT_ENGINE_HPP
+#define HC_FIRMWARE_APP_SLOT_ENGINE_HPP
+
+#include <stdint.h>
+
+#include "firmware/core/frame_pipeline.hpp"
+
+#define hc_fw_barrier() __asm__ __volatile__("" ::: "memory")
+
+namespace hc {
+namespace fw {
+
+static const uint8_t kSlotsPerRound = 8;
+static const uint8_t kRoundsPerFrame = 10;
+static const uint8_t kSlotsPerFrame = kSlotsPerRound * kRoundsPerFrame;   // 80
+static const uint8_t kConversionsPerFrame = kChannels * kRoundsPerFrame;  // 60
+static const uint8_t kSlotIdle = 0xFF;
+static const uint16_t kSlotCycles = 2000;  // 125 us at 16 MHz
+static const uint8_t kBlockFifoDepth = 8;  // blocks (frames) of HIL real-time input: 80 ms
+
+// Channel converted in slot s (0..79) of a frame, or kSlotIdle.
+inline uint8_t slot_channel(uint8_t slot) {
+  const uint8_t p = static_cast<uint8_t>(slot % kSlotsPerRound);
+  return p < kChannels ? p : kSlotIdle;
+}
+
+// One frame of HIL input (a SAMPLES message): the 60 codes in conversion order, the lock flags
+// (bit k = carrier k locked), the heading (Q0.32 turns) the frame is to be processed with, the
+// host's frame index and whether blocks were missing before this one.
+struct SampleBlock {
+  uint16_t code[kConversionsPerFrame];
+  uint32_t frame_index;
+  uint32_t heading_turns;
+  uint8_t lock_bits;
+  bool gap_before;
+};
+
+// A block's conversions into an accumulator, in schedule order (lockstep mode and tests).
+inline void accumulate_block(const SampleBlock& b, FrameAccumulator& acc) {
+  for (uint8_t i = 0; i < kConversionsPerFrame; ++i) {
+    acc.add(static_cast<uint8_t>(i % kChannels), b.code[i]);
+  }
+}
+
+// Single-producer (main loop: SAMPLES messages), single-consumer (slot ISR) ring of blocks.
+class BlockFifo {
+ public:
+  BlockFifo() : head_(0), tail_(0) {}
+  void clear() { tail_ = head_; }  // consumer side; the producer must be quiet
+  uint8_t level() const { return static_cast<uint8_t>(head_ - tail_); }
+  bool full() const { return level() >= kBlockFifoDepth; }
+  // Producer: the slot to fill, or 0 when full; then commit() publishes it.
+  SampleBlock* reserve() { return full() ? 0 : &blocks_[head_ % kBlockFifoDepth]; }
+  void commit() {
+    hc_fw_barrier();
+    head_ = static_cast<uint8_t>(head_ + 1u);
+  }
+  // Consumer: the oldest block, or 0 when empty; release() frees it.
+  const SampleBlock* front() const { return level() == 0 ? 0 : &blocks_[tail_ % kBlockFifoDepth]; }
+  void release() {
+    hc_fw_barrier();
+    tail_ = static_cast<uint8_t>(tail_ + 1u);
+  }
+
+ private:
+  SampleBlock blocks_[kBlockFifoDepth];
+  volatile uint8_t head_;
+  volatile uint8_t tail_;
+};
+
+// Frame-level flags the slot engine adds (the link's FRAME flags word, docs/protocol.md).
+static const uint8_t kInputUnderrun = 0x01;  // HIL real-time: no block when the frame began
+static const uint8_t kInputOverrun = 0x02;   // the previous frame was not taken in time (lost)
+
+// What one closed frame hands to the main loop.
+struct FrameInputs {
+  FrameAccumulator acc;
+  uint32_t t_us;           // board time when the frame closed (the end of its last slot)
+  uint8_t lock_bits;       // bit k: carrier k locked (live: lock line high at every slot)
+  uint32_t heading_turns;  // HIL real-time: from the block; live: filled by the main loop
+  uint8_t input_flags;     // kInput*
+  uint8_t fifo_level;      // blocks waiting when the frame closed (HIL real-time)
+  uint32_t frame_index;    // HIL real-time: the block's; live: frames since the start
+  bool gap_before;         // HIL real-time: the block's gap_before
+};
+
+// The schedule's state machine. begin_slot() runs at every slot start (Timer1 compare ISR):
+// at slot 0 it closes the previous frame; it returns the slot's channel. In live mode the ADC
+// ISR then delivers the conversion with add_conversion(); in HIL real-time mode begin_slot()
+// itself takes the code from the FIFO (source = kSourceFifo).
+class SlotEngine {
+ public:
+  static const uint8_t kSourceAdc = 0;
+  static const uint8_t kSourceFifo = 1;
+
+  SlotEngine() { reset(kSourceAdc); }
+
+  // Restart at slot 0 of a new frame, nothing published (interrupts off or timer stopped).
+  void reset(uint8_t source) {
+    source_ = source;
+    slot_ = 0;
+    started_ = false;
+    ready_ = false;
+    fill_ = 0;
+    underruns_ = 0;
+    overruns_ = 0;
+    block_ = 0;
+    next_index_ = 0;
+    start_frame();
+  }
+
+  // Slot start. t_us: now; lock_bits: the lock lines now (ignored with the FIFO source).
+  // Returns the channel to convert (live) or kSlotIdle. *code_out gets the FIFO's code
+  // (kSourceFifo) when the return value is a channel and a block is active.
+  uint8_t begin_slot(uint32_t t_us, uint8_t lock_bits, BlockFifo* fifo) {
+    if (slot_ == 0) {
+      if (started_) close_frame(t_us, fifo);
+      started_ = true;
+      start_frame();
+      if (source_ == kSourceFifo) {
+        block_ = fifo ? fifo->front() : 0;
+        if (block_) {
+          frames_[fill_].lock_bits = block_->lock_bits;
+          frames_[fill_].heading_turns = block_->heading_turns;
+          frames_[fill_].frame_index = block_->frame_index;
+          frames_[fill_].gap_before = block_->gap_before;
+        } else {
+          frames_[fill_].input_flags |= kInputUnderrun;
+          underruns_ = static_cast<uint16_t>(underruns_ + 1u);
+        }
+      }
+    }
+    if (source_ == kSourceAdc) frames_[fill_].lock_bits &= lock_bits;
+    const uint8_t ch = slot_channel(slot_);
+    if (ch != kSlotIdle && source_ == kSourceFifo && block_) {
+      const uint8_t round = static_cast<uint8_t>(slot_ / kSlotsPerRound);
+      frames_[fill_].acc.add(ch, block_->code[kChannels * round + ch]);
+    }
+    slot_ = static_cast<uint8_t>(slot_ + 1u);
+    if (slot_ == kSlotsPerFrame) {
+      slot_ = 0;
+      if (block_ && fifo) {
+        fifo->release();
+        block_ = 0;
+      }
+    }
+    return ch;
+  }
+
+  // Live mode: the conversion of the current frame's channel ch (ADC ISR).
+  void add_conversion(uint8_t ch, uint16_t code) { frames_[fill_].acc.add(ch, code); }
+
+  // Main loop: the latest closed frame, if one is waiting (call with interrupts off on the AVR,
+  // or make sure no slot begins meanwhile: the copy is 40 bytes).
+  bool take_frame(FrameInputs* out) {
+    if (!ready_) return false;
+    *out = frames_[fill_ ^ 1u];
+    ready_ = false;
+    return true;
+  }
+  bool frame_ready() const { return ready_; }
+  uint16_t underruns() const { return underruns_; }
+  uint16_t overruns() const { return overruns_; }
+  uint8_t slot() const { return slot_; }
+
+ private:
+  void start_frame() {
+    FrameInputs& f = frames_[fill_];
+    f.frame_index = next_index_;  // live; HIL real-time overrides it from the block
+    f.gap_before = false;
+    f.acc.reset();
+    f.t_us = 0;
+    f.lock_bits = 0xFF;
+    f.heading_turns = 0;
+    f.input_flags = 0;
+    f.fifo_level = 0;
+  }
+  void close_frame(uint32_t t_us, const BlockFifo* fifo) {
+    FrameInputs& f = frames_[fill_];
+    f.t_us = t_us;
+    next_index_ = f.frame_index + 1u;
+    f.fifo_level = fifo ? fifo->level() : 0;
+    if (ready_) {
+      // The main loop did not take the previous frame: it is overwritten, and this one says so.
+      f.input_flags |= kInputOverrun;
+      overruns_ = static_cast<uint16_t>(overruns_ + 1u);
+    }
+    fill_ ^= 1u;
+    ready_ = true;
+  }
+
+  FrameInputs frames_[2];  // [fill_] being filled, [fill_ ^ 1] the last closed one
+  const SampleBlock* block_;
+  uint32_t next_index_;  // frame index the next frame gets (an underrun frame: the expected one)
+  uint16_t underruns_;
+  uint16_t overruns_;
+  uint8_t source_;
+  uint8_t slot_;
+  uint8_t fill_;
+  bool started_;
+  volatile bool ready_;
+};
+
+}  // namespace fw
+}  // namespace hc
+
+#endif  // HC_FIRMWARE_APP_SLOT_ENGINE_HPP

@@ -1,0 +1,184 @@
+#include "firmware/avr/slot_timer.hpp"
+
+#include <avr/interrupt.h>
+#include <avr/io.h>
+
+#include "firmware/avr/cycle_counter.hpp"
+
+namespace hc {
+namespace fw {
+namespace hw {
+
+namespace {
+SlotEngine g_engine;
+BlockFifo* g_fifo = 0;
+uint8_t g_adc_pin[kChannels] = {0, 1, 2, 3, 4, 5};
+volatile uint8_t g_pending_channel = kSlotIdle;  // channel of the conversion in progress
+bool g_live = false;
+// Lock-detect line of each carrier: its PINx register (0: none, always locked), bit mask and
+// the level that means locked.
+volatile uint8_t* g_lock_reg[kCarriers] = {0, 0};
+uint8_t g_lock_mask[kCarriers] = {0, 0};
+uint8_t g_lock_level[kCarriers] = {0, 0};
+
+// Arduino Mega 2560 digital pin -> port (A=0 .. L=10, no I) << 3 | bit (the board's schematic;
+// A0..A15 are pins 54..69).
+const uint8_t kPinMap[70] = {
+    4 << 3 | 0,  4 << 3 | 1,  4 << 3 | 4,  4 << 3 | 5,  6 << 3 | 5,  4 << 3 | 3,   // 0..5
+    7 << 3 | 3,  7 << 3 | 4,  7 << 3 | 5,  7 << 3 | 6,  1 << 3 | 4,  1 << 3 | 5,   // 6..11
+    1 << 3 | 6,  1 << 3 | 7,  8 << 3 | 1,  8 << 3 | 0,  7 << 3 | 1,  7 << 3 | 0,   // 12..17
+    3 << 3 | 3,  3 << 3 | 2,  3 << 3 | 1,  3 << 3 | 0,  0 << 3 | 0,  0 << 3 | 1,   // 18..23
+    0 << 3 | 2,  0 << 3 | 3,  0 << 3 | 4,  0 << 3 | 5,  0 << 3 | 6,  0 << 3 | 7,   // 24..29
+    2 << 3 | 7,  2 << 3 | 6,  2 << 3 | 5,  2 << 3 | 4,  2 << 3 | 3,  2 << 3 | 2,   // 30..35
+    2 << 3 | 1,  2 << 3 | 0,  3 << 3 | 7,  6 << 3 | 2,  6 << 3 | 1,  6 << 3 | 0,   // 36..41
+    10 << 3 | 7, 10 << 3 | 6, 10 << 3 | 5, 10 << 3 | 4, 10 << 3 | 3, 10 << 3 | 2,  // 42..47
+    10 << 3 | 1, 10 << 3 | 0, 1 << 3 | 3,  1 << 3 | 2,  1 << 3 | 1,  1 << 3 | 0,   // 48..53
+    5 << 3 | 0,  5 << 3 | 1,  5 << 3 | 2,  5 << 3 | 3,  5 << 3 | 4,  5 << 3 | 5,   // 54..59 (A0..)
+    5 << 3 | 6,  5 << 3 | 7,  9 << 3 | 0,  9 << 3 | 1,  9 << 3 | 2,  9 << 3 | 3,   // 60..65 (A8..)
+    9 << 3 | 4,  9 << 3 | 5,  9 << 3 | 6,  9 << 3 | 7};                            // 66..69
+
+// PINx of port index 0..10 (DDRx is PINx + 1, PORTx is PINx + 2 on this part).
+volatile uint8_t* pin_register(uint8_t port) {
+  switch (port) {
+    case 0:
+      return &PINA;
+    case 1:
+      return &PINB;
+    case 2:
+      return &PINC;
+    case 3:
+      return &PIND;
+    case 4:
+      return &PINE;
+    case 5:
+      return &PINF;
+    case 6:
+      return &PING;
+    case 7:
+      return &PINH;
+    case 8:
+      return &PINJ;
+    case 9:
+      return &PINK;
+    default:
+      return &PINL;
+  }
+}
+
+void configure_lock_pins(const proto::DeviceConfig& cfg) {
+  for (uint8_t k = 0; k < kCarriers; ++k) {
+    const uint8_t pin = cfg.lock_pin[k];
+    if (pin == proto::kLockPinNone || pin >= sizeof kPinMap) {
+      g_lock_reg[k] = 0;
+      continue;
+    }
+    volatile uint8_t* reg = pin_register(static_cast<uint8_t>(kPinMap[pin] >> 3));
+    const uint8_t mask = static_cast<uint8_t>(1u << (kPinMap[pin] & 7u));
+    reg[1] = static_cast<uint8_t>(reg[1] & ~mask);  // DDRx: input
+    reg[2] = static_cast<uint8_t>(reg[2] & ~mask);  // PORTx: no pull-up
+    g_lock_reg[k] = reg;
+    g_lock_mask[k] = mask;
+    g_lock_level[k] = (cfg.lock_active_high >> k) & 1u ? mask : 0;
+  }
+}
+volatile bool g_running = false;
+
+const uint8_t kAdcsraBase = _BV(ADEN) | _BV(ADPS2) | _BV(ADPS1) | _BV(ADPS0);  // /128
+
+inline void select_input(uint8_t pin) {
+  // AVcc reference (REFS0), right-adjusted; inputs 8..15 need MUX5 in ADCSRB.
+  if (pin & 0x08u) {
+    ADCSRB |= _BV(MUX5);
+  } else {
+    ADCSRB &= static_cast<uint8_t>(~_BV(MUX5));
+  }
+  ADMUX = static_cast<uint8_t>(_BV(REFS0) | (pin & 0x07u));
+}
+}  // namespace
+
+uint8_t lock_inputs() {
+  uint8_t bits = 0;
+  for (uint8_t k = 0; k < kCarriers; ++k) {
+    volatile uint8_t* reg = g_lock_reg[k];
+    if (!reg || (*reg & g_lock_mask[k]) == g_lock_level[k])
+      bits = static_cast<uint8_t>(bits | (1u << k));
+  }
+  return bits;
+}
+
+void slot_timer_init() {
+  TCCR1B = 0;
+  TIMSK1 = 0;
+  // ADC on; the first conversion after ADEN takes 25 ADC clocks (initialises the analog
+  // circuit): do it now, so every scheduled one takes 13.
+  ADCSRB = 0;
+  select_input(0);
+  ADCSRA = kAdcsraBase | _BV(ADSC);
+  while (ADCSRA & _BV(ADSC)) {
+  }
+  ADCSRA = kAdcsraBase | _BV(ADIF);  // clear the flag, interrupt enabled on start
+}
+
+void slot_timer_start(uint8_t source, const proto::DeviceConfig& cfg, BlockFifo* fifo) {
+  slot_timer_stop();
+  for (uint8_t c = 0; c < kChannels; ++c)
+    g_adc_pin[c] = static_cast<uint8_t>(cfg.adc_input[c] & 0x0Fu);
+  configure_lock_pins(cfg);
+  g_fifo = fifo;
+  g_live = source == SlotEngine::kSourceAdc;
+  g_engine.reset(source);
+  g_pending_channel = kSlotIdle;
+  ADCSRA = kAdcsraBase | _BV(ADIF) | (g_live ? _BV(ADIE) : 0);
+  TCCR1A = 0;
+  TCNT1 = 0;
+  OCR1A = kSlotCycles - 1u;
+  TIFR1 = _BV(OCF1A);
+  TIMSK1 = _BV(OCIE1A);
+  g_running = true;
+  TCCR1B = _BV(WGM12) | _BV(CS10);  // CTC on OCR1A, clk/1
+}
+
+void slot_timer_stop() {
+  const uint8_t sreg = SREG;
+  cli();
+  TCCR1B = 0;
+  TIMSK1 = 0;
+  TIFR1 = _BV(OCF1A);
+  ADCSRA = kAdcsraBase | _BV(ADIF);  // no interrupt; a conversion in progress just finishes
+  g_pending_channel = kSlotIdle;
+  g_running = false;
+  SREG = sreg;
+}
+
+bool slot_timer_running() {
+  return g_running;
+}
+
+SlotEngine& slot_engine() {
+  return g_engine;
+}
+
+}  // namespace hw
+}  // namespace fw
+}  // namespace hc
+
+using namespace hc::fw;
+using namespace hc::fw::hw;
+
+ISR(TIMER1_COMPA_vect) {
+  const uint8_t lock = g_live ? lock_inputs() : 0;
+  const uint32_t t_us = g_engine.slot() == 0 ? micros_now() : 0;  // used at frame close only
+  const uint8_t ch = g_engine.begin_slot(t_us, lock, g_fifo);
+  if (g_live && ch != kSlotIdle) {
+    select_input(g_adc_pin[ch]);
+    g_pending_channel = ch;
+    ADCSRA = kAdcsraBase | _BV(ADIE) | _BV(ADSC);
+  }
+}
+
+ISR(ADC_vect) {
+  const uint16_t code = ADC;
+  const uint8_t ch = g_pending_channel;
+  g_pending_channel = kSlotIdle;
+  if (ch != kSlotIdle) g_engine.add_conversion(ch, code);
+}
