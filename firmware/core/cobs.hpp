@@ -9,9 +9,9 @@
 //   that follow, 0..254) and those bytes; c < 0xFF means "a 0x00 follows in the data" (except
 //   after the last block), c = 0xFF means "254 non-zero bytes, no zero" (a run longer than 254 is
 //   split). An empty input encodes as the single byte 0x01. No delimiter is written here.
-// * Encoded length: n + 1 for n <= 253 (one code byte), at most n + n / 254 + 1 in general
-//   (cobs_max_encoded). A 254-byte non-zero run ends with an extra 0x01 block (the textbook
-//   encoder's form); the decoder accepts it with or without.
+// * Encoded length: n + 1 for 1 <= n <= 254 (one code byte), n + ceil(n / 254) in general
+//   (at most cobs_max_encoded(n) = n + n / 254 + 1). Data ending in a 254-byte non-zero run
+//   ends with its 0xFF block (no trailing 0x01 block); the decoder also accepts the 0x01 form.
 // * Decoding is the inverse; the only malformed input is one that ends inside a block (a code
 //   byte promised more bytes than arrived) or contains a 0x00 (cobs_decode: error).
 // * CobsDecoder<N> decodes a byte stream one byte at a time into its own N-byte buffer: 0x00
@@ -39,17 +39,21 @@ inline uint16_t cobs_max_encoded(uint16_t n) {
 class CobsEncoder {
  public:
   CobsEncoder(uint8_t* out, uint16_t cap)
-      : out_(out), cap_(cap), pos_(0), code_pos_(0), code_(1), ok_(true) {
+      : out_(out), cap_(cap), pos_(0), code_pos_(0), code_(1), full_(false), ok_(true) {
     reserve_code();
   }
   void put(uint8_t b) {
+    if (full_) {  // a 254-byte block closes only once more data follows (no trailing 0x01)
+      full_ = false;
+      close_block();
+    }
     if (b == 0) {
       close_block();
       return;
     }
     write(b);
     code_ = static_cast<uint8_t>(code_ + 1u);
-    if (code_ == 0xFFu) close_block();
+    if (code_ == 0xFFu) full_ = true;
   }
   uint16_t finish() {
     if (ok_) out_[code_pos_] = code_;
@@ -81,6 +85,7 @@ class CobsEncoder {
   uint16_t pos_;
   uint16_t code_pos_;
   uint8_t code_;
+  bool full_;
   bool ok_;
 };
 

@@ -302,7 +302,7 @@ class FrameWriter {
   FrameWriter(uint8_t* out, uint16_t cap, uint8_t type, uint16_t seq)
       : out_(out),
         cap_(cap),
-        cobs_(out + 1, cap > 2 ? static_cast<uint16_t>(cap - 2u) : 0),
+        cobs_(cap > 2 ? out + 1 : out, cap > 2 ? static_cast<uint16_t>(cap - 2u) : 0),
         crc_(kCrc16Init),
         ok_(cap > 2) {
     if (cap_ > 0) out_[0] = 0;
