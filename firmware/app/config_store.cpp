@@ -3,6 +3,8 @@
 namespace hc {
 namespace fw {
 
+const uint8_t ConfigStore::kNoSlot;
+
 namespace {
 void put32(uint8_t*& p, uint32_t v) {
   for (uint8_t i = 0; i < 4; ++i) {

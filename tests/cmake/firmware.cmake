@@ -31,6 +31,17 @@ if(CMAKE_SCRIPT_MODE_FILE)
   return()
 endif()
 
+# Host tests of the firmware's application code: the test executables (from the tests/firmware
+# glob) also compile the firmware/app sources they exercise.
+foreach(t config_store_test board_app_test)
+  if(TARGET ${t})
+    target_sources(${t} PRIVATE ${PROJECT_SOURCE_DIR}/firmware/app/config_store.cpp)
+  endif()
+endforeach()
+if(TARGET board_app_test)
+  target_sources(board_app_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/app/board_app.cpp)
+endif()
+
 if(NOT DEFINED HC_FIRMWARE_ELF)
   return()  # no avr-g++: cmake/firmware.cmake built nothing
 endif()
@@ -65,3 +76,4 @@ if(HC_TEST_SIMAVR)
                        FIXTURES_REQUIRED firmware_elf TIMEOUT 90
                        PASS_REGULAR_EXPRESSION "frame_cycles max=[0-9]+ budget=16000.*encode_frame cycles=[0-9]+")
 endif()
+
