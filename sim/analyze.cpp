@@ -475,8 +475,9 @@ nlohmann::json acf_json(const Autocorrelation& c) {
   for (double v : c.r) r.push_back(std::round(v * 1e6) / 1e6);
   nlohmann::json j = {{"r", r}};
   j["correlation_lag"] = c.correlation_lag ? nlohmann::json(*c.correlation_lag) : nullptr;
-  j["correlation_time_s"] =
-      c.correlation_time_s ? nlohmann::json(*c.correlation_time_s) : nlohmann::json(nullptr);
+  j["correlation_time_s"] = c.correlation_time_s
+                                ? nlohmann::json(std::round(*c.correlation_time_s * 1e9) / 1e9)
+                                : nlohmann::json(nullptr);
   j["r_lag1"] = c.r.size() > 1 ? nlohmann::json(std::round(c.r[1] * 1e6) / 1e6) : nullptr;
   return j;
 }
@@ -494,7 +495,7 @@ nlohmann::json summary_json(const Analysis& a) {
   j["format"] = "hypercube-analyze";
   j["format_version"] = 1;
   j["definitions"] = {
-      {"units", "mm (positions, errors), s (time)"},
+      {"units", "mm (errors), s (time, lags)"},
       {"residual", "estimate - truth per axis; error = hypot(ex, ey)"},
       {"sigma", "sample standard deviation about the mean (N - 1)"},
       {"rms", "per axis sqrt(mean e^2) about zero (includes the bias); error.rms_mm 2-D"},
@@ -529,8 +530,9 @@ nlohmann::json summary_json(const Analysis& a) {
     const Track& t = a.tracks[i];
     const TrackStats& s = a.stats[i];
     nlohmann::json tj = counts(t);
-    tj["dt_s"] = t.dt_s;
-    tj["duration_s"] = t.t_s.back() - t.t_s.front();
+    // Times rounded to 1 ns: the inputs' resolution is 1 us (vector set) or a CSV's decimals.
+    tj["dt_s"] = std::round(t.dt_s * 1e9) / 1e9;
+    tj["duration_s"] = std::round((t.t_s.back() - t.t_s.front()) * 1e9) / 1e9;
     tj["x"] = axis_json(s.x);
     tj["y"] = axis_json(s.y);
     tj["error"] = {{"mean_mm", mm(s.mean_error)},
@@ -538,11 +540,12 @@ nlohmann::json summary_json(const Analysis& a) {
                    {"median_mm", mm(s.median_error)},
                    {"p95_mm", mm(s.p95_error)},
                    {"max_mm", mm(s.max_error)}};
-    tj["autocorrelation"] = {{"lags", s.acf_x.lag_s.size()},
-                             {"max_lag_s", s.acf_x.lag_s.empty() ? 0.0 : s.acf_x.lag_s.back()},
-                             {"band95", s.acf_x.band95},
-                             {"x", acf_json(s.acf_x)},
-                             {"y", acf_json(s.acf_y)}};
+    tj["autocorrelation"] = {
+        {"lags", s.acf_x.lag_s.size()},
+        {"max_lag_s", s.acf_x.lag_s.empty() ? 0.0 : std::round(s.acf_x.lag_s.back() * 1e9) / 1e9},
+        {"band95", s.acf_x.band95},
+        {"x", acf_json(s.acf_x)},
+        {"y", acf_json(s.acf_y)}};
     tj["histograms"] = {{"x", hist_json(s.hist_x)}, {"y", hist_json(s.hist_y)}};
     j["tracks"].push_back(tj);
   }
