@@ -54,6 +54,11 @@ add_link_options(-Wl,--gc-sections)
 file(GLOB HC_FW_DRIVERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR}/avr/*.cpp)
 file(GLOB HC_FW_APP CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR}/app/*.cpp)
 add_library(hc_fw_lib STATIC ${HC_FW_DRIVERS} ${HC_FW_APP})
+# The interrupt handlers run 14 000+ times a second: -O2 inlines the slot engine into them and
+# spares the call-clobbered register saves of a call (docs/firmware.md, CPU load).
+set_source_files_properties(${CMAKE_CURRENT_LIST_DIR}/avr/slot_timer.cpp
+                            ${CMAKE_CURRENT_LIST_DIR}/avr/uart0.cpp
+                            PROPERTIES COMPILE_OPTIONS -O2)
 target_include_directories(hc_fw_lib PUBLIC ${HC_REPO_ROOT})
 target_compile_definitions(hc_fw_lib PUBLIC HC_FW_BUILD_ID="${build_id}")
 

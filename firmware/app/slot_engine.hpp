@@ -89,7 +89,7 @@ static const uint8_t kInputOverrun = 0x02;   // the previous frame was not taken
 struct FrameInputs {
   FrameAccumulator acc;
   uint32_t t_us;           // board time when the frame closed (the end of its last slot)
-  uint8_t lock_bits;       // bit k: carrier k locked (live: lock line high at every slot)
+  uint8_t lock_bits;       // bit k: carrier k locked (live: locked at every sample of the frame)
   uint32_t heading_turns;  // HIL real-time: from the block; live: filled by the main loop
   uint8_t input_flags;     // kInput*
   uint8_t fifo_level;      // blocks waiting when the frame closed (HIL real-time)
@@ -122,7 +122,8 @@ class SlotEngine {
     start_frame();
   }
 
-  // Slot start. t_us: now; lock_bits: the lock lines now (ignored with the FIFO source).
+  // Slot start. t_us: now (only read at slot 0); lock_bits: the lock lines now, 0xFF when not
+  // sampled in this slot (ANDed over the frame; ignored with the FIFO source).
   // Returns the channel to convert (live) or kSlotIdle. *code_out gets the FIFO's code
   // (kSourceFifo) when the return value is a channel and a block is active.
   uint8_t begin_slot(uint32_t t_us, uint8_t lock_bits, BlockFifo* fifo) {

@@ -14,6 +14,7 @@ SlotEngine g_engine;
 BlockFifo* g_fifo = 0;
 uint8_t g_adc_pin[kChannels] = {0, 1, 2, 3, 4, 5};
 volatile uint8_t g_pending_channel = kSlotIdle;  // channel of the conversion in progress
+volatile uint16_t g_late = 0;  // slots whose conversion was lost (previous one still running)
 bool g_live = false;
 // Lock-detect line of each carrier: its PINx register (0: none, always locked), bit mask and
 // the level that means locked.
@@ -154,6 +155,14 @@ bool slot_timer_running() {
   return g_running;
 }
 
+uint16_t slot_timer_late_conversions() {
+  const uint8_t sreg = SREG;
+  cli();
+  const uint16_t n = g_late;
+  SREG = sreg;
+  return n;
+}
+
 SlotEngine& slot_engine() {
   return g_engine;
 }
@@ -165,15 +174,28 @@ SlotEngine& slot_engine() {
 using namespace hc::fw;
 using namespace hc::fw::hw;
 
+// The conversion is started first, so its sample instant sits a fixed few cycles after the
+// compare match whatever bookkeeping the slot needs (frame close at slot 0). A conversion still
+// running from the previous slot (it cannot be, unless interrupts were blocked for > 20 us) makes
+// this slot's conversion lost and counted rather than attributed to the wrong channel.
 ISR(TIMER1_COMPA_vect) {
-  const uint8_t lock = g_live ? lock_inputs() : 0;
-  const uint32_t t_us = g_engine.slot() == 0 ? micros_now() : 0;  // used at frame close only
-  const uint8_t ch = g_engine.begin_slot(t_us, lock, g_fifo);
-  if (g_live && ch != kSlotIdle) {
-    select_input(g_adc_pin[ch]);
-    g_pending_channel = ch;
-    ADCSRA = kAdcsraBase | _BV(ADIE) | _BV(ADSC);
+  const uint8_t slot = g_engine.slot();
+  if (g_live) {
+    const uint8_t ch = slot_channel(slot);
+    if (ch != kSlotIdle) {
+      if (ADCSRA & _BV(ADSC)) {
+        g_late = static_cast<uint16_t>(g_late + 1u);
+      } else {
+        select_input(g_adc_pin[ch]);
+        g_pending_channel = ch;
+        ADCSRA = kAdcsraBase | _BV(ADIE) | _BV(ADSC);
+      }
+    }
   }
+  const uint32_t t_us = slot == 0 ? micros_now() : 0;  // used at frame close only
+  // Lock lines sampled once per round, in its first idle slot: 10 samples per frame.
+  const uint8_t lock = g_live && slot % kSlotsPerRound == kChannels ? lock_inputs() : 0xFFu;
+  g_engine.begin_slot(t_us, lock, g_fifo);
 }
 
 ISR(ADC_vect) {

@@ -11,7 +11,8 @@
 // Lock-detect inputs: any Mega digital pin 2..69 per carrier (proto::DeviceConfig::lock_pin,
 // default D2 = PE4 and D3 = PE5), inputs without pull-up (the demodulator drives them), polarity
 // per carrier; kLockPinNone: the carrier counts as locked. In live mode a carrier is locked for a
-// frame if its line read locked at every one of the frame's 80 slot starts.
+// frame if its line read locked at each of the frame's 10 samples (one per round, in the round's
+// first idle slot).
 #ifndef HC_FIRMWARE_AVR_SLOT_TIMER_HPP
 #define HC_FIRMWARE_AVR_SLOT_TIMER_HPP
 
@@ -32,6 +33,9 @@ void slot_timer_start(uint8_t source, const proto::DeviceConfig& cfg, BlockFifo*
 // Stops the timer and any conversion; no more frames are published.
 void slot_timer_stop();
 bool slot_timer_running();
+// Conversions lost because the previous one was still running at a slot start (0 unless
+// interrupts are blocked for tens of us; each also shows as kFlagBadCount in its frame).
+uint16_t slot_timer_late_conversions();
 // The engine (frames are taken from it by the main loop: take_frame() with interrupts off).
 SlotEngine& slot_engine();
 // Lock inputs now (bit k = carrier k locked), with the pins and polarity of the last start.
