@@ -770,7 +770,7 @@ TEST(ProtocolTest, ResetCountersClearsEveryCounter) {
 }
 
 // Seeded random bytes (a 64-bit LCG, Knuth's MMIX constants) never wedge the decoder: the next
-// valid frame after them decodes, and nothing random passes as a message of the wrong length.
+// valid frame after them decodes, every frame they contain is counted exactly once.
 TEST(ProtocolTest, RandomBytesNeverWedgeTheDecoder) {
   uint64_t s = 0x9E3779B97F4A7C15u;
   p::Decoder d(p::kSideBoard);
@@ -781,7 +781,16 @@ TEST(ProtocolTest, RandomBytesNeverWedgeTheDecoder) {
       s = s * 6364136223846793005u + 1442695040888963407u;
       b = static_cast<uint8_t>(s >> 56);
     }
+    const uint32_t before = d.counters().ok + total(drops(d));
+    uint32_t terminated = 0;  // non-empty frames the junk closes with a 0x00 (incl. good's lead)
+    bool open = false;
+    for (uint8_t b : cat(junk, {0x00})) {
+      if (b == 0 && open) ++terminated;
+      open = b != 0;
+    }
     const auto got = feed(d, cat(junk, good));
+    EXPECT_EQ(d.counters().ok + total(drops(d)) - before, terminated + 1)
+        << "every frame lands in exactly one counter";
     ASSERT_GE(got.size(), 1u);
     EXPECT_EQ(got.back().seq, 99);
     EXPECT_EQ(got.back().payload.size(), 85u);

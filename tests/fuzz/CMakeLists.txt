@@ -11,7 +11,7 @@ target_compile_options(hc_fuzz_libs PRIVATE -fsanitize=fuzzer-no-link,address,un
                        -fno-sanitize-recover=undefined -g -O1)
 target_link_libraries(hc_fuzz_libs PUBLIC Eigen3::Eigen PkgConfig::FFTW3
                       nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus OpenSSL::Crypto)
-foreach(target scenario csv)
+foreach(target scenario csv protocol)
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/${target}_fuzz.cpp)
   if(NOT EXISTS ${src})
     continue()
