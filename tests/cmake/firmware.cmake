@@ -46,6 +46,7 @@ if(NOT DEFINED HC_FIRMWARE_ELF)
   return()  # no avr-g++: cmake/firmware.cmake built nothing
 endif()
 find_program(HC_TEST_AVR_SIZE avr-size)
+find_program(HC_TEST_AVR_NM avr-nm)
 
 # The ELF builds (an up-to-date build is a no-op; a stale one is rebuilt, -Werror).
 add_test(NAME Firmware.ElfBuilds COMMAND ${CMAKE_COMMAND} --build ${HC_FIRMWARE_BINARY_DIR})
@@ -77,3 +78,19 @@ if(HC_TEST_SIMAVR)
                        PASS_REGULAR_EXPRESSION "frame_cycles max=[0-9]+ budget=16000.*encode_frame cycles=[0-9]+")
 endif()
 
+
+# The real ELF in libsimavr, every mode, with its cycle figures (tests/firmware/fw_elf_check.cpp).
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(HC_FW_SIMAVR QUIET IMPORTED_TARGET simavr)
+endif()
+if(HC_FW_SIMAVR_FOUND)
+  add_executable(fw_elf_check ${CMAKE_CURRENT_LIST_DIR}/../firmware/fw_elf_check.cpp)
+  target_include_directories(fw_elf_check PRIVATE ${PROJECT_SOURCE_DIR})
+  target_include_directories(fw_elf_check SYSTEM PRIVATE ${HC_FW_SIMAVR_INCLUDE_DIRS})
+  target_link_libraries(fw_elf_check PRIVATE PkgConfig::HC_FW_SIMAVR elf hc_warnings)
+  add_test(NAME Firmware.ElfRunsAllModesInSimavr
+           COMMAND fw_elf_check ${HC_FIRMWARE_ELF} ${HC_TEST_AVR_NM})
+  set_tests_properties(Firmware.ElfRunsAllModesInSimavr PROPERTIES LABELS unit TIMEOUT 120
+                       FIXTURES_REQUIRED firmware_elf)
+endif()

@@ -1,0 +1,323 @@
+// The real firmware ELF (hypercube_fw.elf) in libsimavr, measured: handshake, HIL lockstep (one
+// block in, one frame out, bit-exact against fw::process_frame), HIL real-time at 100 Hz (one
+// block sent per FRAME received after the prefill: no underrun allowed, period from the board's
+// timestamps), live mode with 1000..3500 mV injected on ADC0..5 (simavr's codes: floor(mV 1023 /
+// 5000)), and the CPU time spent in interrupt handlers (cycles between a __vector_N entry and the
+// reti that returns to the interrupted stack level, +8 cycles of entry per interrupt). Not the
+// virtual board (hil/vboard): a direct, single-process emulation so that every cycle is counted.
+// Usage: fw_elf_check FW.elf AVR_NM (avr-nm gives the __vector_N addresses); prints the figures,
+// exit status 1 if a check fails, 2 if the ELF cannot be read. CTest:
+// Firmware.ElfRunsAllModesInSimavr.
+#include <simavr/avr_adc.h>
+#include <simavr/avr_uart.h>
+#include <simavr/sim_avr.h>
+#include <simavr/sim_elf.h>
+#include <simavr/sim_irq.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include "firmware/core/protocol.hpp"
+
+namespace {
+
+namespace p = hc::proto;
+namespace fw = hc::fw;
+
+struct Msg {
+  uint8_t type;
+  std::vector<uint8_t> payload;
+};
+
+avr_t* g_avr = nullptr;
+std::deque<uint8_t> g_in;
+bool g_xoff = false;
+p::Decoder g_dec(p::kSideHost);
+std::vector<Msg> g_msgs;
+uint16_t g_seq = 0;
+std::vector<uint32_t> g_vectors;
+bool g_in_isr = false;
+uint16_t g_isr_sp = 0;
+uint64_t g_isr_cycles = 0;
+int g_failures = 0;
+
+void on_out(avr_irq_t*, uint32_t v, void*) {
+  if (g_dec.push(static_cast<uint8_t>(v)))
+    g_msgs.push_back({g_dec.type(), std::vector<uint8_t>(g_dec.payload(),
+                                                         g_dec.payload() + g_dec.payload_len())});
+}
+void on_xon(avr_irq_t*, uint32_t, void*) {
+  g_xoff = false;
+}
+void on_xoff(avr_irq_t*, uint32_t, void*) {
+  g_xoff = true;
+}
+
+template <typename F, typename M>
+void send(F encode, const M& m) {
+  uint8_t buf[p::kMaxWireFrame];
+  const uint16_t n = encode(m, g_seq++, buf, sizeof buf);
+  g_in.insert(g_in.end(), buf, buf + n);
+}
+
+uint16_t stack_pointer() {
+  return static_cast<uint16_t>(g_avr->data[0x5D] | (g_avr->data[0x5E] << 8));
+}
+
+void run(avr_irq_t* uart_in, uint64_t cycles) {
+  const uint64_t end = g_avr->cycle + cycles;
+  while (g_avr->cycle < end) {
+    if (!g_in.empty() && !g_xoff) {
+      avr_raise_irq(uart_in, g_in.front());
+      g_in.pop_front();
+    }
+    if (!g_in_isr) {
+      for (uint32_t v : g_vectors) {
+        if (g_avr->pc == v) {
+          g_in_isr = true;
+          g_isr_sp = stack_pointer();
+          g_isr_cycles += 8;  // interrupt response (5) and the vector table's jmp (3)
+        }
+      }
+    }
+    const uint64_t c0 = g_avr->cycle;
+    const int st = avr_run(g_avr);
+    if (g_in_isr) {
+      g_isr_cycles += g_avr->cycle - c0;
+      if (stack_pointer() > g_isr_sp) g_in_isr = false;
+    }
+    if (st == cpu_Done || st == cpu_Crashed) {
+      std::printf("FAIL: the CPU stopped (state %d)\n", st);
+      std::exit(1);
+    }
+  }
+}
+
+// Runs until a new message arrives (at most `limit` cycles).
+bool wait_msg(avr_irq_t* in, uint64_t limit) {
+  const size_t before = g_msgs.size();
+  const uint64_t end = g_avr->cycle + limit;
+  while (g_msgs.size() == before && g_avr->cycle < end) run(in, 160);
+  return g_msgs.size() != before;
+}
+
+void check(bool ok, const char* what) {
+  if (!ok) {
+    std::printf("FAIL: %s\n", what);
+    ++g_failures;
+  }
+}
+
+p::SamplesMsg block(uint32_t i) {
+  p::SamplesMsg s{};
+  s.h.frame_index = i;
+  s.h.heading_turns = 0x0A3D70A4u * i;
+  s.h.lock_bits = 3;
+  s.h.count = fw::kChannels * 10;
+  for (uint8_t k = 0; k < s.h.count; ++k)
+    s.codes[k] = static_cast<uint16_t>((100u + 37u * k + 13u * i) % 1024u);
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 3) {
+    std::fprintf(stderr, "usage: fw_elf_check FW.elf AVR_NM\n");
+    return 2;
+  }
+  {
+    const std::string cmd = std::string(argv[2]) + " '" + argv[1] + "'";
+    FILE* nm = popen(cmd.c_str(), "r");
+    char line[256];
+    while (nm && std::fgets(line, sizeof line, nm)) {
+      char name[128];
+      unsigned long addr = 0;
+      char kind = 0;
+      if (std::sscanf(line, "%lx %c %127s", &addr, &kind, name) == 3 && kind == 'T' &&
+          std::strncmp(name, "__vector_", 9) == 0) {
+        g_vectors.push_back(static_cast<uint32_t>(addr));
+      }
+    }
+    if (!nm || pclose(nm) != 0 || g_vectors.empty()) {
+      std::fprintf(stderr, "fw_elf_check: '%s' found no __vector_N symbols in %s\n", argv[2],
+                   argv[1]);
+      return 2;
+    }
+  }
+  elf_firmware_t f = {};
+  if (elf_read_firmware(argv[1], &f) != 0) {
+    std::fprintf(stderr, "fw_elf_check: cannot read %s\n", argv[1]);
+    return 2;
+  }
+  g_avr = avr_make_mcu_by_name("atmega2560");
+  avr_init(g_avr);
+  f.frequency = 16000000;
+  avr_load_firmware(g_avr, &f);
+  g_avr->vcc = g_avr->avcc = g_avr->aref = 5000;
+  uint32_t flags = 0;
+  avr_ioctl(g_avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
+  flags &= ~static_cast<uint32_t>(AVR_UART_FLAG_STDIO | AVR_UART_FLAG_POLL_SLEEP);
+  avr_ioctl(g_avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+  avr_irq_register_notify(avr_io_getirq(g_avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), on_out,
+                          nullptr);
+  avr_irq_register_notify(avr_io_getirq(g_avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON),
+                          on_xon, nullptr);
+  avr_irq_register_notify(avr_io_getirq(g_avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF),
+                          on_xoff, nullptr);
+  avr_irq_t* in = avr_io_getirq(g_avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+  for (int ch = 0; ch < 6; ++ch)
+    avr_raise_irq(
+        avr_io_getirq(g_avr, AVR_IOCTL_ADC_GETIRQ, static_cast<uint32_t>(ADC_IRQ_ADC0 + ch)),
+        static_cast<uint32_t>(1000 + 500 * ch));
+  run(in, 16000 * 20);
+
+  // Handshake.
+  p::HelloReq h{p::kProtocolVersion, 0x12345678u};
+  send(p::encode_hello, h);
+  p::HelloResp hr{};
+  check(wait_msg(in, 16000 * 50) && g_msgs.back().type == p::msg::kHelloResp &&
+            p::parse_hello_resp(g_msgs.back().payload.data(),
+                                static_cast<uint16_t>(g_msgs.back().payload.size()), &hr) &&
+            hr.nonce == 0x12345678u && hr.protocol_version == p::kProtocolVersion,
+        "HELLO answered with the nonce and the protocol version");
+  std::printf("hello: firmware %u.%u.%u build %.16s protocol %u eeprom status %u reset flags %u\n",
+              hr.fw_major, hr.fw_minor, hr.fw_patch, reinterpret_cast<const char*>(hr.build_id),
+              hr.protocol_version, hr.eeprom_status, hr.reset_flags);
+
+  // Lockstep: 50 blocks, each answered before the next is sent, each bit-exact.
+  p::SetModeMsg sm{p::kModeHilLockstep, p::kSetModeReset};
+  send(p::encode_set_mode, sm);
+  wait_msg(in, 16000 * 50);
+  const uint64_t t0 = g_avr->cycle;
+  int frames = 0;
+  int exact = 0;
+  uint32_t max_cycles = 0;
+  const fw::PipelineConfig cfg = p::default_device_config().pipeline;
+  for (uint32_t i = 0; i < 50; ++i) {
+    const p::SamplesMsg s = block(i);
+    send(p::encode_samples, s);
+    if (!wait_msg(in, 16000 * 100)) break;
+    p::FrameMsg fm;
+    const Msg& m = g_msgs.back();
+    if (m.type != p::msg::kFrame ||
+        !p::parse_frame(m.payload.data(), static_cast<uint16_t>(m.payload.size()), &fm))
+      continue;
+    ++frames;
+    if (fm.cycles > max_cycles) max_cycles = fm.cycles;
+    fw::FrameAccumulator acc;
+    for (uint8_t k = 0; k < s.h.count; ++k) acc.add(static_cast<uint8_t>(k % 6), s.codes[k]);
+    const bool locked[2] = {true, true};
+    fw::FrameOutput out;
+    fw::process_frame(cfg, acc, locked, 0, out);  // heading source: fixed 0 (defaults)
+    bool same = fm.frame_index == i;
+    for (int k = 0; k < 2; ++k) {
+      same = same && fm.carrier[k].flags == out.carrier[k].flags &&
+             fm.carrier[k].s_phi_q29 == out.carrier[k].s_phi_q29 &&
+             fm.carrier[k].s_psi_q29 == out.carrier[k].s_psi_q29 &&
+             fm.carrier[k].x_um == out.carrier[k].x_um && fm.carrier[k].y_um == out.carrier[k].y_um;
+    }
+    if (same) ++exact;
+  }
+  const double lockstep_rate = frames / (static_cast<double>(g_avr->cycle - t0) / 16e6);
+  std::printf(
+      "lockstep: %d frames for 50 blocks, %d bit-exact, max processing %u cycles, %.1f frames/s\n",
+      frames, exact, max_cycles, lockstep_rate);
+  check(frames == 50 && exact == 50, "lockstep: every block answered by its bit-exact frame");
+
+  // Real time: prefill, then one block per FRAME; 300 frames.
+  p::SetModeMsg rm{p::kModeHilRealtime, p::kSetModeReset};
+  send(p::encode_set_mode, rm);
+  wait_msg(in, 16000 * 50);
+  uint32_t next = 0;
+  for (; next < 4; ++next) send(p::encode_samples, block(next));
+  int rt_frames = 0;
+  int underruns = 0;
+  int naks = 0;
+  uint32_t ts0 = 0;
+  uint32_t ts1 = 0;
+  uint32_t rt_max = 0;
+  while (rt_frames < 300 && wait_msg(in, 16000 * 100)) {
+    const Msg& m = g_msgs.back();
+    if (m.type == p::msg::kNak) ++naks;
+    p::FrameMsg fm;
+    if (m.type != p::msg::kFrame ||
+        !p::parse_frame(m.payload.data(), static_cast<uint16_t>(m.payload.size()), &fm))
+      continue;
+    if (rt_frames == 0) ts0 = fm.timestamp_us;
+    ts1 = fm.timestamp_us;
+    if (fm.frame_flags & p::kFrameUnderrun) ++underruns;
+    if (fm.cycles > rt_max) rt_max = fm.cycles;
+    ++rt_frames;
+    if (next < 296) send(p::encode_samples, block(next++));
+  }
+  const double rt_period_ms = rt_frames > 1 ? (ts1 - ts0) / 1000.0 / (rt_frames - 1) : 0.0;
+  std::printf(
+      "realtime: %d frames, %d underruns (the last 4 drain the FIFO), %d NAKs, period %.4f ms, max "
+      "processing %u cycles\n",
+      rt_frames, underruns, naks, rt_period_ms, rt_max);
+  check(rt_frames == 300 && naks == 0 && underruns == 4 && rt_period_ms > 9.99 &&
+            rt_period_ms < 10.01,
+        "realtime: 296 blocks without underrun at a 10 ms period");
+
+  // Live: ADC0..5 at 1000..3500 mV.
+  p::SetModeMsg lm{p::kModeLive, p::kSetModeReset};
+  send(p::encode_set_mode, lm);
+  run(in, 16000 * 30);
+  g_msgs.clear();
+  g_isr_cycles = 0;
+  const uint64_t l0 = g_avr->cycle;
+  run(in, 16000000);
+  const uint64_t lc = g_avr->cycle - l0;
+  int live = 0;
+  uint64_t sum_cycles = 0;
+  uint32_t live_max = 0;
+  uint32_t first_ts = 0;
+  uint32_t last_ts = 0;
+  uint32_t min_d = 0xFFFFFFFFu;
+  uint32_t max_d = 0;
+  bool codes_ok = true;
+  for (const Msg& m : g_msgs) {
+    p::FrameMsg fm;
+    if (m.type != p::msg::kFrame ||
+        !p::parse_frame(m.payload.data(), static_cast<uint16_t>(m.payload.size()), &fm))
+      continue;
+    if (live > 0) {
+      const uint32_t d = fm.timestamp_us - last_ts;
+      if (d < min_d) min_d = d;
+      if (d > max_d) max_d = d;
+    } else {
+      first_ts = fm.timestamp_us;
+    }
+    last_ts = fm.timestamp_us;
+    sum_cycles += fm.cycles;
+    if (fm.cycles > live_max) live_max = fm.cycles;
+    // simavr's ADC converts floor(mV 1023 / Vref) (not the datasheet's 1024): codes 204, 306,
+    // 409 | 511, 613, 716, ten of each per frame; only the lock flag (no lock lines driven) may
+    // be set.
+    codes_ok = codes_ok &&
+               fm.carrier[0].s_phi_q29 == fw::ratio_q29(10 * (306 - 204), 10 * (306 + 204)) &&
+               fm.carrier[1].s_phi_q29 == fw::ratio_q29(10 * (613 - 511), 10 * (613 + 511)) &&
+               fm.carrier[0].s_psi_q29 ==
+                   fw::ratio_q29(10 * (2 * 409 - 204 - 306), 10 * (2 * 409 + 204 + 306)) &&
+               fm.carrier[0].flags == fw::kFlagUnlocked && fm.carrier[1].flags == fw::kFlagUnlocked;
+    ++live;
+  }
+  const double isr_load = 100.0 * static_cast<double>(g_isr_cycles) / static_cast<double>(lc);
+  const double proc_load =
+      live ? 100.0 * static_cast<double>(sum_cycles) / static_cast<double>(lc) : 0.0;
+  std::printf(
+      "live: %d frames in 1 s, period %.4f ms (min %u, max %u us), processing mean %.0f max %u "
+      "cycles (%.1f %% CPU), "
+      "interrupt handlers %.1f %% CPU\n",
+      live, live > 1 ? (last_ts - first_ts) / 1000.0 / (live - 1) : 0.0, min_d, max_d,
+      live ? static_cast<double>(sum_cycles) / live : 0.0, live_max, proc_load, isr_load);
+  check(live >= 99 && live <= 101 && codes_ok,
+        "live: 100 frames/s of the injected millivolts' codes");
+  check(min_d >= 9990 && max_d <= 10010, "live: frame period 10 ms +- 10 us");
+  return g_failures == 0 ? 0 : 1;
+}
