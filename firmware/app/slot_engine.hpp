@@ -98,9 +98,9 @@ struct FrameInputs {
 };
 
 // The schedule's state machine. begin_slot() runs at every slot start (Timer1 compare ISR):
-// at slot 0 it closes the previous frame; it returns the slot's channel. In live mode the ADC
-// ISR then delivers the conversion with add_conversion(); in HIL real-time mode begin_slot()
-// itself takes the code from the FIFO (source = kSourceFifo).
+// at slot 0 it closes the previous frame; it returns the slot's channel. In live mode the slot
+// ISR delivers each conversion with add_conversion() (at the next slot, before begin_slot); in
+// HIL real-time mode begin_slot() itself takes the code from the FIFO (source = kSourceFifo).
 class SlotEngine {
  public:
   static const uint8_t kSourceAdc = 0;
@@ -112,9 +112,12 @@ class SlotEngine {
   void reset(uint8_t source) {
     source_ = source;
     slot_ = 0;
+    pos_ = 0;
+    code_ = 0;
     started_ = false;
     ready_ = false;
-    fill_ = 0;
+    cur_ = &frames_[0];
+    done_ = &frames_[1];
     underruns_ = 0;
     overruns_ = 0;
     block_ = 0;
@@ -123,33 +126,20 @@ class SlotEngine {
   }
 
   // Slot start. t_us: now (only read at slot 0); lock_bits: the lock lines now, 0xFF when not
-  // sampled in this slot (ANDed over the frame; ignored with the FIFO source).
-  // Returns the channel to convert (live) or kSlotIdle. *code_out gets the FIFO's code
-  // (kSourceFifo) when the return value is a channel and a block is active.
+  // sampled in this slot (ANDed over the frame; ignored with the FIFO source). Returns the
+  // slot's channel or kSlotIdle; with the FIFO source the block's code for it is added here.
+  // Kept branch-light for the 8 kHz interrupt: a running position in the round and a running
+  // code index instead of divisions, a pointer to the frame being filled.
   uint8_t begin_slot(uint32_t t_us, uint8_t lock_bits, BlockFifo* fifo) {
-    if (slot_ == 0) {
-      if (started_) close_frame(t_us, fifo);
-      started_ = true;
-      start_frame();
-      if (source_ == kSourceFifo) {
-        block_ = fifo ? fifo->front() : 0;
-        if (block_) {
-          frames_[fill_].lock_bits = block_->lock_bits;
-          frames_[fill_].heading_turns = block_->heading_turns;
-          frames_[fill_].frame_index = block_->frame_index;
-          frames_[fill_].gap_before = block_->gap_before;
-        } else {
-          frames_[fill_].input_flags |= kInputUnderrun;
-          underruns_ = static_cast<uint16_t>(underruns_ + 1u);
-        }
-      }
+    if (slot_ == 0) begin_frame(t_us, fifo);
+    if (source_ == kSourceAdc) cur_->lock_bits &= lock_bits;
+    const uint8_t ch = pos_ < kChannels ? pos_ : kSlotIdle;
+    if (ch != kSlotIdle && block_) {
+      cur_->acc.add(ch, block_->code[code_]);
+      code_ = static_cast<uint8_t>(code_ + 1u);
     }
-    if (source_ == kSourceAdc) frames_[fill_].lock_bits &= lock_bits;
-    const uint8_t ch = slot_channel(slot_);
-    if (ch != kSlotIdle && source_ == kSourceFifo && block_) {
-      const uint8_t round = static_cast<uint8_t>(slot_ / kSlotsPerRound);
-      frames_[fill_].acc.add(ch, block_->code[kChannels * round + ch]);
-    }
+    pos_ = static_cast<uint8_t>(pos_ + 1u);
+    if (pos_ == kSlotsPerRound) pos_ = 0;
     slot_ = static_cast<uint8_t>(slot_ + 1u);
     if (slot_ == kSlotsPerFrame) {
       slot_ = 0;
@@ -161,14 +151,14 @@ class SlotEngine {
     return ch;
   }
 
-  // Live mode: the conversion of the current frame's channel ch (ADC ISR).
-  void add_conversion(uint8_t ch, uint16_t code) { frames_[fill_].acc.add(ch, code); }
+  // Live mode: a conversion of the frame being filled (channel ch).
+  void add_conversion(uint8_t ch, uint16_t code) { cur_->acc.add(ch, code); }
 
   // Main loop: the latest closed frame, if one is waiting (call with interrupts off on the AVR,
-  // or make sure no slot begins meanwhile: the copy is 40 bytes).
+  // or make sure no slot begins meanwhile: the copy is 46 bytes).
   bool take_frame(FrameInputs* out) {
     if (!ready_) return false;
-    *out = frames_[fill_ ^ 1u];
+    *out = *done_;
     ready_ = false;
     return true;
   }
@@ -178,8 +168,27 @@ class SlotEngine {
   uint8_t slot() const { return slot_; }
 
  private:
+  // Slot 0: close the previous frame (if any), open the next, take its block (FIFO source).
+  void begin_frame(uint32_t t_us, BlockFifo* fifo) {
+    if (started_) close_frame(t_us, fifo);
+    started_ = true;
+    start_frame();
+    code_ = 0;
+    pos_ = 0;
+    if (source_ != kSourceFifo) return;
+    block_ = fifo ? fifo->front() : 0;
+    if (block_) {
+      cur_->lock_bits = block_->lock_bits;
+      cur_->heading_turns = block_->heading_turns;
+      cur_->frame_index = block_->frame_index;
+      cur_->gap_before = block_->gap_before;
+    } else {
+      cur_->input_flags |= kInputUnderrun;
+      underruns_ = static_cast<uint16_t>(underruns_ + 1u);
+    }
+  }
   void start_frame() {
-    FrameInputs& f = frames_[fill_];
+    FrameInputs& f = *cur_;
     f.frame_index = next_index_;  // live; HIL real-time overrides it from the block
     f.gap_before = false;
     f.acc.reset();
@@ -190,7 +199,7 @@ class SlotEngine {
     f.fifo_level = 0;
   }
   void close_frame(uint32_t t_us, const BlockFifo* fifo) {
-    FrameInputs& f = frames_[fill_];
+    FrameInputs& f = *cur_;
     f.t_us = t_us;
     next_index_ = f.frame_index + 1u;
     f.fifo_level = fifo ? fifo->level() : 0;
@@ -199,18 +208,23 @@ class SlotEngine {
       f.input_flags |= kInputOverrun;
       overruns_ = static_cast<uint16_t>(overruns_ + 1u);
     }
-    fill_ ^= 1u;
+    FrameInputs* t = done_;
+    done_ = cur_;
+    cur_ = t;
     ready_ = true;
   }
 
-  FrameInputs frames_[2];  // [fill_] being filled, [fill_ ^ 1] the last closed one
+  FrameInputs frames_[2];
+  FrameInputs* cur_;   // being filled by the slots
+  FrameInputs* done_;  // the last closed frame
   const SampleBlock* block_;
   uint32_t next_index_;  // frame index the next frame gets (an underrun frame: the expected one)
   uint16_t underruns_;
   uint16_t overruns_;
   uint8_t source_;
-  uint8_t slot_;
-  uint8_t fill_;
+  uint8_t slot_;  // 0..79
+  uint8_t pos_;   // slot_ % 8
+  uint8_t code_;  // conversions so far in this frame (index into the block)
   bool started_;
   volatile bool ready_;
 };

@@ -129,7 +129,7 @@ void slot_timer_start(uint8_t source, const proto::DeviceConfig& cfg, BlockFifo*
   g_live = source == SlotEngine::kSourceAdc;
   g_engine.reset(source);
   g_pending_channel = kSlotIdle;
-  ADCSRA = kAdcsraBase | _BV(ADIF) | (g_live ? _BV(ADIE) : 0);
+  ADCSRA = kAdcsraBase | _BV(ADIF);
   TCCR1A = 0;
   TCNT1 = 0;
   OCR1A = kSlotCycles - 1u;
@@ -174,33 +174,39 @@ SlotEngine& slot_engine() {
 using namespace hc::fw;
 using namespace hc::fw::hw;
 
-// The conversion is started first, so its sample instant sits a fixed few cycles after the
-// compare match whatever bookkeeping the slot needs (frame close at slot 0). A conversion still
-// running from the previous slot (it cannot be, unless interrupts were blocked for > 20 us) makes
-// this slot's conversion lost and counted rather than attributed to the wrong channel.
+// One interrupt per slot does all the ADC work (no ADC interrupt): it reads the previous slot's
+// conversion (finished 104 us after its start, before this slot began), starts this slot's
+// first, so its sample instant sits a fixed few cycles after the compare match whatever the
+// bookkeeping costs (frame close at slot 0), then files the previous code and runs the engine.
+// A conversion still running at a slot start (only if interrupts were blocked for > 20 us) is
+// dropped and counted rather than attributed to the wrong channel.
 ISR(TIMER1_COMPA_vect) {
   const uint8_t slot = g_engine.slot();
   if (g_live) {
-    const uint8_t ch = slot_channel(slot);
-    if (ch != kSlotIdle) {
-      if (ADCSRA & _BV(ADSC)) {
-        g_late = static_cast<uint16_t>(g_late + 1u);
-      } else {
+    const uint8_t prev = g_pending_channel;
+    uint16_t code = 0;
+    bool have = false;
+    if (ADCSRA & _BV(ADSC)) {
+      g_late = static_cast<uint16_t>(g_late + 1u);  // still converting: drop it, start nothing
+      g_pending_channel = kSlotIdle;
+    } else {
+      if (prev != kSlotIdle) {
+        code = ADC;
+        have = true;
+      }
+      const uint8_t ch = slot < kSlotsPerFrame && (slot % kSlotsPerRound) < kChannels
+                             ? static_cast<uint8_t>(slot % kSlotsPerRound)
+                             : kSlotIdle;
+      g_pending_channel = ch;
+      if (ch != kSlotIdle) {
         select_input(g_adc_pin[ch]);
-        g_pending_channel = ch;
-        ADCSRA = kAdcsraBase | _BV(ADIE) | _BV(ADSC);
+        ADCSRA = kAdcsraBase | _BV(ADIF) | _BV(ADSC);
       }
     }
+    if (have) g_engine.add_conversion(prev, code);  // before slot 0 closes the frame
   }
   const uint32_t t_us = slot == 0 ? micros_now() : 0;  // used at frame close only
   // Lock lines sampled once per round, in its first idle slot: 10 samples per frame.
   const uint8_t lock = g_live && slot % kSlotsPerRound == kChannels ? lock_inputs() : 0xFFu;
   g_engine.begin_slot(t_us, lock, g_fifo);
-}
-
-ISR(ADC_vect) {
-  const uint16_t code = ADC;
-  const uint8_t ch = g_pending_channel;
-  g_pending_channel = kSlotIdle;
-  if (ch != kSlotIdle) g_engine.add_conversion(ch, code);
 }

@@ -1,12 +1,14 @@
 // Timer1 slot schedule and the ADC (ATmega2560 at 16 MHz).
 // Timer1 runs in CTC mode at clk/1 with OCR1A = 1999: a compare-A interrupt every 2000 cycles =
-// 125 us, exact to the crystal. Its ISR runs fw::SlotEngine::begin_slot() (firmware/app/
-// slot_engine.hpp); in live mode it then selects the slot's ADC input (config's channel map) and
-// starts the conversion (ADSC). The ADC runs at 16 MHz / 128 = 125 kHz (datasheet §26.4: 50..200
-// kHz for 10 bits), AVcc reference; a conversion takes 13 ADC clocks = 104 us, plus up to one ADC
-// clock (8 us) until the prescaler's next edge, so it completes inside its 125 us slot. The
-// sample-and-hold closes 1.5 ADC clocks after the start: 12..20 us after the slot begins, against
-// the 15 us of the auto-triggered timing modelled in dsp/adc.hpp (the start is software-triggered
+// 125 us, exact to the crystal, and its ISR is the only interrupt of the schedule (no ADC
+// interrupt): in live mode it reads the previous slot's conversion, selects this slot's ADC input
+// (the configuration's channel map) and starts its conversion (ADSC), then runs
+// fw::SlotEngine::begin_slot() (firmware/app/slot_engine.hpp). The ADC runs at 16 MHz / 128 =
+// 125 kHz (datasheet §26.4: 50..200 kHz for 10 bits), AVcc reference; a conversion takes 13 ADC
+// clocks = 104 us, plus up to one ADC clock (8 us) until the prescaler's next edge, so it is done
+// before the next slot. The sample-and-hold closes 1.5 ADC clocks after the start: 12..20 us
+// after the slot begins, against the 15 us of the auto-triggered timing modelled in dsp/adc.hpp
+// (the start is software-triggered
 // so that idle slots convert nothing and simavr, whose auto-trigger is incomplete, runs it).
 // Lock-detect inputs: any Mega digital pin 2..69 per carrier (proto::DeviceConfig::lock_pin,
 // default D2 = PE4 and D3 = PE5), inputs without pull-up (the demodulator drives them), polarity

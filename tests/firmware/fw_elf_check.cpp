@@ -14,6 +14,7 @@
 #include <simavr/sim_elf.h>
 #include <simavr/sim_irq.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -40,6 +41,10 @@ p::Decoder g_dec(p::kSideHost);
 std::vector<Msg> g_msgs;
 uint16_t g_seq = 0;
 std::vector<uint32_t> g_vectors;
+std::vector<std::string> g_vector_names;
+std::vector<uint64_t> g_vector_cycles;
+std::vector<uint64_t> g_vector_calls;
+size_t g_current = 0;
 bool g_in_isr = false;
 uint16_t g_isr_sp = 0;
 uint64_t g_isr_cycles = 0;
@@ -76,8 +81,11 @@ void run(avr_irq_t* uart_in, uint64_t cycles) {
       g_in.pop_front();
     }
     if (!g_in_isr) {
-      for (uint32_t v : g_vectors) {
-        if (g_avr->pc == v) {
+      for (size_t i = 0; i < g_vectors.size(); ++i) {
+        if (g_avr->pc == g_vectors[i]) {
+          g_current = i;
+          ++g_vector_calls[i];
+          g_vector_cycles[i] += 8;
           g_in_isr = true;
           g_isr_sp = stack_pointer();
           g_isr_cycles += 8;  // interrupt response (5) and the vector table's jmp (3)
@@ -88,6 +96,7 @@ void run(avr_irq_t* uart_in, uint64_t cycles) {
     const int st = avr_run(g_avr);
     if (g_in_isr) {
       g_isr_cycles += g_avr->cycle - c0;
+      g_vector_cycles[g_current] += g_avr->cycle - c0;
       if (stack_pointer() > g_isr_sp) g_in_isr = false;
     }
     if (st == cpu_Done || st == cpu_Crashed) {
@@ -141,6 +150,7 @@ int main(int argc, char** argv) {
       if (std::sscanf(line, "%lx %c %127s", &addr, &kind, name) == 3 && kind == 'T' &&
           std::strncmp(name, "__vector_", 9) == 0) {
         g_vectors.push_back(static_cast<uint32_t>(addr));
+        g_vector_names.push_back(name);
       }
     }
     if (!nm || pclose(nm) != 0 || g_vectors.empty()) {
@@ -154,6 +164,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "fw_elf_check: cannot read %s\n", argv[1]);
     return 2;
   }
+  g_vector_cycles.assign(g_vectors.size(), 0);
+  g_vector_calls.assign(g_vectors.size(), 0);
   g_avr = avr_make_mcu_by_name("atmega2560");
   avr_init(g_avr);
   f.frequency = 16000000;
@@ -270,6 +282,8 @@ int main(int argc, char** argv) {
   run(in, 16000 * 30);
   g_msgs.clear();
   g_isr_cycles = 0;
+  std::fill(g_vector_cycles.begin(), g_vector_cycles.end(), 0);
+  std::fill(g_vector_calls.begin(), g_vector_calls.end(), 0);
   const uint64_t l0 = g_avr->cycle;
   run(in, 16000000);
   const uint64_t lc = g_avr->cycle - l0;
@@ -316,6 +330,13 @@ int main(int argc, char** argv) {
       "interrupt handlers %.1f %% CPU\n",
       live, live > 1 ? (last_ts - first_ts) / 1000.0 / (live - 1) : 0.0, min_d, max_d,
       live ? static_cast<double>(sum_cycles) / live : 0.0, live_max, proc_load, isr_load);
+  for (size_t i = 0; i < g_vectors.size(); ++i) {
+    if (g_vector_calls[i] == 0) continue;
+    std::printf("  %s: %llu calls/s, %.1f cycles each, %.2f %% CPU\n", g_vector_names[i].c_str(),
+                static_cast<unsigned long long>(g_vector_calls[i]),
+                static_cast<double>(g_vector_cycles[i]) / static_cast<double>(g_vector_calls[i]),
+                100.0 * static_cast<double>(g_vector_cycles[i]) / static_cast<double>(lc));
+  }
   check(live >= 99 && live <= 101 && codes_ok,
         "live: 100 frames/s of the injected millivolts' codes");
   check(min_d >= 9990 && max_d <= 10010, "live: frame period 10 ms +- 10 us");
