@@ -18,12 +18,14 @@
 // * seq: each side numbers every message it sends, 0, 1, 2, ... modulo 2^16, independently of
 //   the other side; the receiver counts the messages it missed (SeqGapCounter). The board's
 //   first message after a reset has seq 0.
-// * Types: host -> board 0x01..0x08, board -> host 0x81..0x86 (MsgType). Every layout is fixed
-//   except SAMPLES, whose length follows from its count field. A frame is dropped and counted
-//   (RxCounters) if it is truncated, too short for type + seq + crc, oversized, has a bad CRC,
-//   an unknown type (for the receiving side) or the wrong payload length for its type.
+// * Types: host -> board 0x01..0x08, board -> host 0x81..0x86 (namespace msg). Every layout is
+//   fixed except SAMPLES, whose length follows from its count field; its ADC codes are packed
+//   10 bits each into a little-endian bit stream (code i = bits 10i..10i+9; 60 codes: 75 bytes). A
+//   frame is dropped and counted (RxCounters) if it is truncated, too short for type + seq + crc,
+//   oversized, has a bad CRC, an unknown type (for the receiving side) or the wrong payload length
+//   for its type, each in its own counter; the decoder is in step again at the next 0x00.
 //
-// Behaviour the board implements (docs/protocol.md §5)
+// Behaviour the board implements (docs/protocol.md §6)
 // ----------------------------------------------------
 // HELLO -> HELLO_RESP (echoing the nonce); GET_CONFIG / SET_CONFIG -> CONFIG (check result and
 // the configuration in effect; a rejected SET_CONFIG changes nothing); SAVE_CONFIG -> ACK once
@@ -575,7 +577,7 @@ inline int16_t expected_payload_len(uint8_t side, uint8_t type, const uint8_t* p
 }
 
 // Streaming decoder: push() every received byte; true means a valid message is available.
-// RAM: kMaxMessage + 36 bytes.
+// RAM: kMaxMessage + 41 = 176 bytes (avr-nm of tests/avr/protocol_check.cpp).
 class Decoder {
  public:
   explicit Decoder(uint8_t side) : side_(side), ready_(false), rej_type_(0), rej_seq_(0) {
