@@ -1,0 +1,519 @@
+#include "hil/vboard.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <pty.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+
+extern "C" {
+#include <avr_adc.h>
+#include <avr_uart.h>
+#include <sim_avr.h>
+#include <sim_elf.h>
+#include <sim_hex.h>
+#include <sim_io.h>
+}
+
+namespace hc::hil {
+
+namespace {
+
+// ATmega2560 data-space addresses of USART0 (datasheet, register summary).
+constexpr uint16_t kUcsr0a = 0xC0, kUcsr0b = 0xC1, kUbrr0l = 0xC4, kUbrr0h = 0xC5;
+constexpr uint8_t kU2x0 = 1u << 1;
+constexpr uint8_t kAdcChannels = 8;  // simavr 1.6: adc_values[8]
+constexpr size_t kRxHold = 256;      // host bytes read ahead of the UART FIFO
+constexpr size_t kTxCap = 1u << 20;  // board bytes waiting for a slow client
+
+std::atomic<int> g_log_level{LOG_ERROR};
+
+void simavr_logger(avr_t*, const int level, const char* format, va_list ap) {
+  if (level > g_log_level.load()) return;
+  std::fputs("vboard: simavr: ", stderr);
+  std::vfprintf(stderr, format, ap);
+}
+
+// The emulation never waits for the host in the AVR's sleep: it fast-forwards to the next
+// timer event (simavr's own sleep callback would usleep for the emulated duration).
+void no_sleep(avr_t*, avr_cycle_count_t) {}
+
+const char* state_name(int s) {
+  switch (s) {
+    case cpu_Limbo:
+      return "limbo";
+    case cpu_Stopped:
+      return "stopped";
+    case cpu_Running:
+      return "running";
+    case cpu_Sleeping:
+      return "sleeping";
+    case cpu_Step:
+      return "step";
+    case cpu_StepDone:
+      return "step done";
+    case cpu_Done:
+      return "done";
+    case cpu_Crashed:
+      return "crashed";
+    default:
+      return "not started";
+  }
+}
+
+void check_elf(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    throw VBoardError("firmware ELF " + path + ": no such file (build the firmware first)");
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw VBoardError("firmware ELF " + path + ": not a regular file");
+  std::ifstream f(path, std::ios::binary);
+  unsigned char h[20] = {};
+  f.read(reinterpret_cast<char*>(h), sizeof h);
+  const auto got = f.gcount();
+  if (got < 4 || !(h[0] == 0x7F && h[1] == 'E' && h[2] == 'L' && h[3] == 'F'))
+    throw VBoardError("firmware ELF " + path +
+                      ": not an ELF file (no ELF magic; give the .elf, not the .hex)");
+  if (got < 20) throw VBoardError("firmware ELF " + path + ": truncated ELF header");
+  const unsigned machine = h[5] == 1 ? (h[18] | (h[19] << 8)) : ((h[18] << 8) | h[19]);
+  if (h[4] != 1 || machine != 83)  // ELFCLASS32, EM_AVR
+    throw VBoardError("firmware ELF " + path + ": not an AVR ELF (e_machine " +
+                      std::to_string(machine) + ", expected 83 = AVR; built with avr-gcc?)");
+}
+
+}  // namespace
+
+AdcEvent adc_event_at_time(double seconds, uint8_t channel, uint32_t millivolts,
+                           uint32_t frequency_hz) {
+  if (!(seconds >= 0.0) || !std::isfinite(seconds))
+    throw VBoardError("ADC event time must be a finite number of seconds >= 0");
+  return AdcEvent{static_cast<uint64_t>(std::llround(seconds * frequency_hz)), channel, millivolts};
+}
+
+std::string default_bootloader_hex() {
+  static const char* kCandidates[] = {
+      "/usr/share/arduino/hardware/arduino/avr/bootloaders/stk500v2/stk500boot_v2_mega2560.hex",
+      "/usr/share/arduino/hardware/arduino/bootloaders/stk500v2/stk500boot_v2_mega2560.hex",
+  };
+  for (const char* c : kCandidates) {
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(c, ec)) return c;
+  }
+  return "";
+}
+
+void VBoard::set_simavr_log_level(int level) {
+  g_log_level.store(level);
+}
+
+struct VBoard::Sim {
+  VBoard* owner = nullptr;
+  avr_t* avr = nullptr;
+  avr_irq_t* uart_in = nullptr;
+  avr_irq_t* adc[kAdcChannels] = {};
+  bool xoff = true;  // no room until the UART says so (RXEN with an empty FIFO raises XON)
+  bool baud_written = false;
+  std::deque<uint8_t> rx;          // host -> board
+  std::vector<uint8_t> tx;         // board -> host
+  std::vector<AdcEvent> schedule;  // sorted by cycle; [next, end) still to apply
+  size_t next = 0;
+
+  void feed() {
+    while (!xoff && !rx.empty()) {
+      const uint8_t b = rx.front();
+      rx.pop_front();
+      owner->bytes_to_board_.fetch_add(1);
+      avr_raise_irq(uart_in, b);  // may raise XOFF (FIFO full) before returning
+    }
+  }
+
+  void apply(const AdcEvent& e) {
+    avr_raise_irq(adc[e.channel], e.millivolts);
+    owner->adc_applied_.fetch_add(1);
+  }
+
+  static avr_cycle_count_t on_timer(avr_t* avr, avr_cycle_count_t, void* param) {
+    auto* s = static_cast<Sim*>(param);
+    while (s->next < s->schedule.size() && s->schedule[s->next].cycle <= avr->cycle)
+      s->apply(s->schedule[s->next++]);
+    if (s->next == s->schedule.size()) return 0;
+    return std::max<avr_cycle_count_t>(s->schedule[s->next].cycle, avr->cycle + 1);
+  }
+
+  void arm_timer() {
+    avr_cycle_timer_cancel(avr, on_timer, this);
+    on_timer(avr, avr->cycle, this);  // applies what is due now
+    if (next < schedule.size())
+      avr_cycle_timer_register(avr, std::max<uint64_t>(1, schedule[next].cycle - avr->cycle),
+                               on_timer, this);
+  }
+
+  void add_schedule(std::vector<AdcEvent> ev) {
+    // Keep what was applied; merge the rest with the new events, stable by cycle.
+    std::vector<AdcEvent> rest(schedule.begin() + static_cast<std::ptrdiff_t>(next),
+                               schedule.end());
+    rest.insert(rest.end(), ev.begin(), ev.end());
+    std::stable_sort(rest.begin(), rest.end(),
+                     [](const AdcEvent& a, const AdcEvent& b) { return a.cycle < b.cycle; });
+    schedule = std::move(rest);
+    next = 0;
+  }
+
+  uint32_t baud() const {
+    if (!baud_written) return 0;
+    const uint32_t ubrr = avr->data[kUbrr0l] | ((avr->data[kUbrr0h] & 0x0Fu) << 8);
+    const uint32_t div = (avr->data[kUcsr0a] & kU2x0) ? 8u : 16u;
+    return avr->frequency / div / (ubrr + 1);
+  }
+
+  static void on_output(avr_irq_t*, uint32_t value, void* param) {
+    auto* s = static_cast<Sim*>(param);
+    s->tx.push_back(static_cast<uint8_t>(value & 0xFFu));
+    s->owner->bytes_from_board_.fetch_add(1);
+  }
+  static void on_xoff(avr_irq_t*, uint32_t value, void* param) {
+    static_cast<Sim*>(param)->xoff = value != 0;
+  }
+  static void on_xon(avr_irq_t*, uint32_t, void* param) {
+    auto* s = static_cast<Sim*>(param);
+    s->xoff = false;
+    s->feed();
+  }
+  static void on_ubrr(avr_irq_t*, uint32_t, void* param) {
+    static_cast<Sim*>(param)->baud_written = true;
+  }
+};
+
+VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make_unique<Sim>()) {
+  static std::once_flag once;
+  std::call_once(once, [] { avr_global_logger_set(simavr_logger); });
+  if (config_.elf.empty() && config_.bootloader_hex.empty())
+    throw VBoardError("virtual board: no firmware ELF given (and no bootloader to flash one)");
+  if (!config_.elf.empty()) check_elf(config_.elf);
+  if (!config_.bootloader_hex.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(config_.bootloader_hex, ec))
+      throw VBoardError("bootloader " + config_.bootloader_hex +
+                        ": no such file (Debian: apt-get install arduino-core-avr)");
+  }
+  if (config_.frequency_hz == 0) throw VBoardError("virtual board: frequency must be > 0 Hz");
+  for (const auto& e : config_.adc_schedule)
+    if (e.channel >= kAdcChannels)
+      throw VBoardError("ADC schedule: channel " + std::to_string(e.channel) +
+                        " out of range (simavr 1.6 models ADC0..ADC7 only)");
+  realtime_.store(config_.realtime);
+  reset_on_open_.store(config_.reset_on_open);
+
+  Sim& s = *sim_;
+  s.owner = this;
+  s.avr = avr_make_mcu_by_name("atmega2560");
+  if (!s.avr) throw VBoardError("libsimavr has no atmega2560 core");
+  avr_t* avr = s.avr;
+  if (avr_init(avr) != 0) {
+    std::free(avr);
+    throw VBoardError("libsimavr: avr_init failed for atmega2560");
+  }
+  auto fail = [&](const std::string& msg) {
+    avr_terminate(avr);
+    std::free(avr);
+    s.avr = nullptr;
+    throw VBoardError(msg);
+  };
+  if (!config_.elf.empty()) {
+    elf_firmware_t fw;
+    std::memset(&fw, 0, sizeof fw);
+    if (elf_read_firmware(config_.elf.c_str(), &fw) != 0)
+      fail("firmware ELF " + config_.elf + ": libsimavr cannot load it (corrupt ELF?)");
+    if (fw.flashsize == 0) fail("firmware ELF " + config_.elf + ": has no code (.text is empty)");
+    if (fw.flashsize > avr->flashend + 1)
+      fail("firmware ELF " + config_.elf + ": " + std::to_string(fw.flashsize) +
+           " bytes of code do not fit the ATmega2560's flash");
+    fw.frequency = config_.frequency_hz;
+    fw.vcc = config_.vcc_mv;
+    fw.avcc = config_.avcc_mv;
+    fw.aref = config_.aref_mv;
+    avr_load_firmware(avr, &fw);
+    std::free(fw.flash);
+    std::free(fw.eeprom);
+  }
+  if (!config_.bootloader_hex.empty()) {
+    ihex_chunk_p chunks = nullptr;
+    const int n = read_ihex_chunks(config_.bootloader_hex.c_str(), &chunks);
+    if (n <= 0) fail("bootloader " + config_.bootloader_hex + ": not a readable Intel HEX file");
+    uint32_t lowest = UINT32_MAX;
+    for (int i = 0; i < n; ++i) {
+      if (chunks[i].baseaddr + chunks[i].size > avr->flashend + 1) {
+        free_ihex_chunks(chunks);
+        fail("bootloader " + config_.bootloader_hex + ": data beyond the ATmega2560's flash");
+      }
+      avr_loadcode(avr, chunks[i].data, chunks[i].size, chunks[i].baseaddr);
+      lowest = std::min(lowest, chunks[i].baseaddr);
+    }
+    free_ihex_chunks(chunks);
+    avr->reset_pc = lowest;  // BOOTRST: reset into the boot section
+    avr->pc = lowest;
+    avr->codeend = avr->flashend;  // the application is flashed later
+  }
+  avr->frequency = config_.frequency_hz;
+  avr->vcc = config_.vcc_mv;
+  avr->avcc = config_.avcc_mv;
+  avr->aref = config_.aref_mv;
+  avr->sleep = no_sleep;
+  avr->log = LOG_TRACE;  // filtering happens in simavr_logger (g_log_level)
+
+  uint32_t flags = 0;
+  avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
+  flags &= ~static_cast<uint32_t>(AVR_UART_FLAG_STDIO | AVR_UART_FLAG_POLL_SLEEP);
+  avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+  s.uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
+                          Sim::on_output, &s);
+  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON),
+                          Sim::on_xon, &s);
+  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF),
+                          Sim::on_xoff, &s);
+  avr_irq_t* ubrr = avr_iomem_getirq(avr, kUbrr0l, nullptr, AVR_IOMEM_IRQ_ALL);
+  avr_irq_set_flags(ubrr, static_cast<uint8_t>(avr_irq_get_flags(ubrr) & ~IRQ_FLAG_FILTERED));
+  avr_irq_register_notify(ubrr, Sim::on_ubrr, &s);
+  for (uint8_t c = 0; c < kAdcChannels; ++c)
+    s.adc[c] = avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + c);
+  if (!s.uart_in || !s.adc[0]) fail("libsimavr: the atmega2560 core lacks UART0 or ADC irqs");
+  s.add_schedule(config_.adc_schedule);
+
+  // The pty: raw, so the line discipline never echoes or translates the link's bytes. The
+  // slave is closed again at once: the master then reports POLLHUP exactly while no client has
+  // the pty open, which is how a client's open (a Mega's DTR reset) is seen.
+  termios raw{};
+  ::cfmakeraw(&raw);
+  int slave = -1;
+  char name[256] = {};
+  if (::openpty(&master_fd_, &slave, name, &raw, nullptr) != 0)
+    fail(std::string("openpty failed: ") + std::strerror(errno));
+  ::close(slave);
+  ::fcntl(master_fd_, F_SETFL, ::fcntl(master_fd_, F_GETFL) | O_NONBLOCK);
+  ::fcntl(master_fd_, F_SETFD, FD_CLOEXEC);
+  pty_path_ = name;
+  if (!config_.link_path.empty()) {
+    std::error_code ec;
+    if (std::filesystem::is_symlink(config_.link_path, ec))
+      std::filesystem::remove(config_.link_path, ec);
+    std::filesystem::create_symlink(pty_path_, config_.link_path, ec);
+    if (ec) {
+      ::close(master_fd_);
+      master_fd_ = -1;
+      fail("cannot create the symlink " + config_.link_path + " -> " + pty_path_ + ": " +
+           ec.message());
+    }
+  }
+}
+
+VBoard::~VBoard() {
+  stop();
+  if (!config_.link_path.empty()) {
+    std::error_code ec;
+    if (std::filesystem::is_symlink(config_.link_path, ec))
+      std::filesystem::remove(config_.link_path, ec);
+  }
+  if (master_fd_ >= 0) ::close(master_fd_);
+  if (sim_ && sim_->avr) {
+    avr_terminate(sim_->avr);
+    std::free(sim_->avr);
+  }
+}
+
+void VBoard::start() {
+  if (started_.exchange(true)) return;
+  running_.store(true);
+  thread_ = std::thread([this] { run(); });
+}
+
+void VBoard::stop() {
+  stop_.store(true);
+  if (thread_.joinable()) thread_.join();
+}
+
+void VBoard::set_adc_mv(uint8_t channel, uint32_t millivolts) {
+  if (channel >= kAdcChannels)
+    throw VBoardError("ADC channel " + std::to_string(channel) +
+                      " out of range (simavr 1.6 models ADC0..ADC7 only)");
+  std::lock_guard<std::mutex> l(mu_);
+  pending_now_.push_back(AdcEvent{0, channel, millivolts});
+}
+
+void VBoard::schedule_adc(const std::vector<AdcEvent>& events) {
+  for (const auto& e : events)
+    if (e.channel >= kAdcChannels)
+      throw VBoardError("ADC schedule: channel " + std::to_string(e.channel) +
+                        " out of range (simavr 1.6 models ADC0..ADC7 only)");
+  std::lock_guard<std::mutex> l(mu_);
+  pending_schedule_.insert(pending_schedule_.end(), events.begin(), events.end());
+}
+
+void VBoard::reset() {
+  reset_request_.store(true);
+}
+
+VBoardStats VBoard::stats() const {
+  VBoardStats st;
+  st.cycles = cycles_.load();
+  st.bytes_to_board = bytes_to_board_.load();
+  st.bytes_from_board = bytes_from_board_.load();
+  st.bytes_dropped_no_client = dropped_.load();
+  st.resets = resets_.load();
+  st.adc_events_applied = adc_applied_.load();
+  st.uart_baud = baud_.load();
+  st.cpu_state = state_name(cpu_state_.load());
+  return st;
+}
+
+std::string VBoard::failure() const {
+  std::lock_guard<std::mutex> l(mu_);
+  return failure_;
+}
+
+bool VBoard::wait_for_cycle(uint64_t cycle, std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (cycles_.load() < cycle) {
+    if (!running_.load() || std::chrono::steady_clock::now() >= deadline)
+      return cycles_.load() >= cycle;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+void VBoard::run() {
+  using clock = std::chrono::steady_clock;
+  Sim& s = *sim_;
+  avr_t* avr = s.avr;
+  const uint64_t chunk = std::max<uint64_t>(1, config_.frequency_hz / 1000);  // 1 ms emulated
+  bool connected = false, ever_connected = false, throttled = realtime_.load();
+  auto wall0 = clock::now();
+  uint64_t cyc0 = avr->cycle;
+  std::string why;
+
+  auto do_reset = [&] {
+    avr_reset(avr);
+    avr->pc = avr->reset_pc;
+    avr->sleep = no_sleep;
+    s.xoff = true;
+    s.rx.clear();
+    s.baud_written = false;
+    s.arm_timer();  // avr_reset dropped every cycle timer
+    resets_.fetch_add(1);
+  };
+
+  s.arm_timer();
+  while (!stop_.load()) {
+    // 1. The pty: who is there, what they sent, what the board sent them.
+    pollfd p{master_fd_, POLLIN, 0};
+    ::poll(&p, 1, 0);
+    const bool now_connected = !(p.revents & POLLHUP);
+    if (now_connected && !connected && avr->cycle > 0 && reset_on_open_.load()) do_reset();
+    if (now_connected && !connected) ever_connected = true;
+    connected = now_connected;
+    if (config_.wait_for_client && !ever_connected) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      wall0 = clock::now();
+      continue;
+    }
+    if (connected && (p.revents & POLLIN) && s.rx.size() < kRxHold) {
+      uint8_t buf[kRxHold];
+      const ssize_t n = ::read(master_fd_, buf, kRxHold - s.rx.size());
+      if (n > 0) s.rx.insert(s.rx.end(), buf, buf + n);
+    }
+    if (!connected) {
+      dropped_.fetch_add(s.tx.size());
+      s.tx.clear();
+    } else if (!s.tx.empty()) {
+      const ssize_t w = ::write(master_fd_, s.tx.data(), s.tx.size());
+      if (w > 0) s.tx.erase(s.tx.begin(), s.tx.begin() + w);
+      if (s.tx.size() > kTxCap) {  // the client stopped reading: keep the newest bytes
+        dropped_.fetch_add(s.tx.size() - kTxCap);
+        s.tx.erase(s.tx.begin(), s.tx.end() - static_cast<std::ptrdiff_t>(kTxCap));
+      }
+    }
+
+    // 2. Requests from other threads.
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      for (const auto& e : pending_now_) s.apply(e);
+      pending_now_.clear();
+      if (!pending_schedule_.empty()) {
+        s.add_schedule(std::move(pending_schedule_));
+        pending_schedule_.clear();
+        s.arm_timer();
+      }
+    }
+    if (reset_request_.exchange(false)) do_reset();
+
+    // 3. Feed the UART, then run 1 ms of emulated time.
+    s.feed();
+    uint64_t end = avr->cycle + chunk;
+    if (config_.max_cycles) end = std::min<uint64_t>(end, config_.max_cycles);
+    int state = avr->state;
+    while (avr->cycle < end) {
+      state = avr_run(avr);
+      if (state == cpu_Done || state == cpu_Crashed) break;
+    }
+    cycles_.store(avr->cycle);
+    cpu_state_.store(state);
+    baud_.store(s.baud());
+    if (state == cpu_Done) {
+      why =
+          "the firmware stopped (sleep with interrupts disabled, or returned from main) at cycle " +
+          std::to_string(avr->cycle);
+      break;
+    }
+    if (state == cpu_Crashed) {
+      char pc[32];
+      std::snprintf(pc, sizeof pc, "0x%05X", static_cast<unsigned>(avr->pc));
+      why = std::string("the firmware crashed (invalid opcode or jump outside the code) at PC ") +
+            pc + ", cycle " + std::to_string(avr->cycle);
+      break;
+    }
+    if (config_.max_cycles && avr->cycle >= config_.max_cycles) break;
+
+    // 4. Real time: never more than the chunk ahead of the wall clock.
+    const bool rt = realtime_.load();
+    if (rt && !throttled) {
+      wall0 = clock::now();
+      cyc0 = avr->cycle;
+    }
+    throttled = rt;
+    if (rt) {
+      const auto target =
+          wall0 + std::chrono::nanoseconds(static_cast<int64_t>(
+                      static_cast<double>(avr->cycle - cyc0) * 1e9 / config_.frequency_hz));
+      const auto now = clock::now();
+      if (target > now) {
+        std::this_thread::sleep_until(target);
+      } else if (now - target > std::chrono::milliseconds(100)) {
+        wall0 = now;  // the host fell behind: do not burst to catch up
+        cyc0 = avr->cycle;
+      }
+    }
+  }
+  // Hand over what the board sent last.
+  if (connected && !s.tx.empty()) {
+    const ssize_t w = ::write(master_fd_, s.tx.data(), s.tx.size());
+    (void)w;
+  }
+  if (!why.empty()) {
+    std::lock_guard<std::mutex> l(mu_);
+    failure_ = why;
+  }
+  running_.store(false);
+}
+
+}  // namespace hc::hil

@@ -1,0 +1,147 @@
+// VBoard: the virtual board, an ATmega2560 at 16 MHz emulated by libsimavr, running the same
+// ELF that is flashed on a Mega (CI's stand-in for the real board; DESIGN §5).
+//
+// * UART0 is bridged to a pseudo-terminal of its own (openpty: /dev/pts/N, unique per instance,
+//   so parallel tests never collide; optionally a symlink to it at a path of the caller's
+//   choosing). Clients open it like a serial port (PtyTransport, avrdude, picocom).
+// * Host -> board bytes are fed only while simavr's 64-byte UART RX FIFO has room (its XOFF /
+//   XON irqs); what the pty cannot hand over waits in the kernel's pty buffer, so no byte is ever
+//   dropped on the way in. Board -> host bytes are written to the pty while a client has it
+//   open, and counted as dropped while nobody does (as on a real board with the port closed).
+// * simavr paces UART bytes at 11 bit times per byte (it counts a parity bit even for 8N1) from
+//   the baud rate the firmware set; uart_baud() reports that rate (F_CPU / (8 or 16) / (UBRR+1)).
+// * ADC: millivolts on channels 0..7 through ADC_IRQ_ADC0 + n, either now (set_adc_mv, applied
+//   at the next instruction boundary of the emulation thread) or from a schedule in emulated
+//   cycles (applied by a simavr cycle timer at the first instruction boundary at or after the
+//   event's cycle: exact and independent of host speed). vcc, avcc and aref are set (5000 mV by
+//   default); simavr's ADC reads 0 without them. simavr 1.6 models ADC0..ADC7 only (its
+//   adc_values[] has 8 entries): channels 8..15 are refused with an error.
+// * Speed: free-running (as fast as the host allows; the firmware's sleep is fast-forwarded to
+//   the next timer event) or throttled to real time (emulated time never runs ahead of the wall
+//   clock by more than 1 ms).
+// * Optionally Debian's stk500v2 Mega bootloader is loaded at 0x3E000 and the reset vector set
+//   to it (BOOTRST), so the real avrdude command flashes the virtual board; with reset_on_open
+//   the board resets each time a client opens the pty, like a Mega's DTR auto-reset.
+//
+// All simavr calls happen on the emulation thread; the public methods are thread-safe.
+#ifndef HC_HIL_VBOARD_HPP
+#define HC_HIL_VBOARD_HPP
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace hc::hil {
+
+class VBoardError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// One ADC input change: from emulated cycle `cycle` on, channel `channel` reads `millivolts`.
+struct AdcEvent {
+  uint64_t cycle = 0;
+  uint8_t channel = 0;
+  uint32_t millivolts = 0;
+};
+
+// The same event at an emulated time in seconds (rounded to the nearest cycle).
+AdcEvent adc_event_at_time(double seconds, uint8_t channel, uint32_t millivolts,
+                           uint32_t frequency_hz = 16000000);
+
+// Where Debian's arduino-core-avr puts the Mega's stk500v2 bootloader ("" if not installed).
+std::string default_bootloader_hex();
+
+struct VBoardConfig {
+  std::string elf;             // firmware ELF; may be empty when a bootloader is loaded
+  std::string bootloader_hex;  // Intel HEX of the bootloader ("" = none)
+  bool realtime = false;       // throttle to real time (else free-running)
+  uint32_t frequency_hz = 16000000;
+  uint32_t vcc_mv = 5000, avcc_mv = 5000, aref_mv = 5000;
+  bool wait_for_client = false;  // hold the emulation at cycle 0 until a client opens the pty
+  bool reset_on_open = false;    // reset the AVR whenever a client opens the pty (DTR reset)
+  std::string link_path;         // optional symlink to the pty (replaced if it is a symlink)
+  std::vector<AdcEvent> adc_schedule;
+  uint64_t max_cycles = 0;  // stop the emulation at this cycle (0 = run until stop())
+};
+
+struct VBoardStats {
+  uint64_t cycles = 0;
+  uint64_t bytes_to_board = 0;           // fed into the UART
+  uint64_t bytes_from_board = 0;         // written by the firmware to UDR0
+  uint64_t bytes_dropped_no_client = 0;  // firmware output while no client had the pty open
+  uint64_t resets = 0;                   // resets after power-up (reset_on_open, reset())
+  uint64_t adc_events_applied = 0;
+  uint32_t uart_baud = 0;
+  std::string cpu_state;  // "running", "sleeping", "stopped", "done", "crashed", "not started"
+};
+
+class VBoard {
+ public:
+  // Loads the ELF (and bootloader) and creates the pty; throws VBoardError naming the file and
+  // the problem (missing, not an ELF, not an AVR ELF, bad HEX, ...).
+  explicit VBoard(VBoardConfig config);
+  ~VBoard();  // stops the emulation, closes the pty, removes the symlink
+  VBoard(const VBoard&) = delete;
+  VBoard& operator=(const VBoard&) = delete;
+
+  void start();  // starts the emulation thread (once)
+  void stop();   // stops it and waits for it; idempotent
+  bool running() const { return running_.load(); }
+
+  const std::string& pty_path() const { return pty_path_; }  // /dev/pts/N
+  // The path clients should open: the symlink if one was asked for, else the pty.
+  std::string port_path() const {
+    return config_.link_path.empty() ? pty_path_ : config_.link_path;
+  }
+
+  void set_adc_mv(uint8_t channel, uint32_t millivolts);   // throws VBoardError for channel > 7
+  void schedule_adc(const std::vector<AdcEvent>& events);  // adds to the schedule
+  void set_realtime(bool on) { realtime_.store(on); }
+  void set_reset_on_open(bool on) { reset_on_open_.store(on); }
+  void reset();  // resets the AVR (the reset button) at the next instruction boundary
+
+  uint64_t cycles() const { return cycles_.load(); }
+  double emulated_seconds() const { return static_cast<double>(cycles()) / config_.frequency_hz; }
+  uint32_t uart_baud() const { return baud_.load(); }
+  uint32_t frequency_hz() const { return config_.frequency_hz; }
+  VBoardStats stats() const;
+  // Why the emulation stopped by itself ("" while running or after stop()).
+  std::string failure() const;
+  // Waits until the emulated clock reached `cycle` (true) or the wall-clock timeout passed or
+  // the emulation ended (false).
+  bool wait_for_cycle(uint64_t cycle, std::chrono::milliseconds timeout) const;
+
+  // simavr's log messages at or below this level are printed on stderr (process-wide; default
+  // 2 = errors). 0 silences simavr, 4 traces.
+  static void set_simavr_log_level(int level);
+
+ private:
+  struct Sim;  // the simavr side (avr_t, irqs, buffers): touched by the emulation thread only
+  void run();
+
+  VBoardConfig config_;
+  std::unique_ptr<Sim> sim_;
+  std::string pty_path_;
+  int master_fd_ = -1;
+  std::thread thread_;
+  std::atomic<bool> running_{false}, stop_{false}, started_{false};
+  std::atomic<bool> realtime_{false}, reset_on_open_{false}, reset_request_{false};
+  std::atomic<uint64_t> cycles_{0}, bytes_to_board_{0}, bytes_from_board_{0}, dropped_{0},
+      resets_{0}, adc_applied_{0};
+  std::atomic<uint32_t> baud_{0};
+  std::atomic<int> cpu_state_{-1};
+  mutable std::mutex mu_;  // guards the pending ADC changes and failure_
+  std::vector<AdcEvent> pending_now_, pending_schedule_;
+  std::string failure_;
+};
+
+}  // namespace hc::hil
+
+#endif  // HC_HIL_VBOARD_HPP

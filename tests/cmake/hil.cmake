@@ -1,0 +1,53 @@
+# HIL group: the transports and the virtual board (hil/). Unit tests (tests/hil/*_test.cpp, label
+# unit) come from tests/CMakeLists.txt; this fragment builds the small AVR test programs they run
+# and adds the slower checks (label hil).
+if(NOT TARGET hc_hil)
+  return()
+endif()
+
+find_program(HC_AVR_GCC avr-gcc)
+find_program(HC_AVR_OBJCOPY_HIL avr-objcopy)
+find_program(HC_AVRDUDE_HIL avrdude)
+if(NOT HC_AVR_GCC OR NOT HC_AVR_OBJCOPY_HIL)
+  message(WARNING "avr-gcc/avr-objcopy not found: the virtual-board tests are skipped (run tools/setup.sh)")
+  return()
+endif()
+
+# tests/hil/avr/uart_echo.c: the virtual board's own test program (UART echo, ADC reports).
+set(HC_UART_ECHO_ELF ${CMAKE_CURRENT_BINARY_DIR}/hil/uart_echo.elf)
+set(HC_UART_ECHO_HEX ${CMAKE_CURRENT_BINARY_DIR}/hil/uart_echo.hex)
+add_custom_command(
+  OUTPUT ${HC_UART_ECHO_ELF} ${HC_UART_ECHO_HEX}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/hil
+  COMMAND ${HC_AVR_GCC} -mmcu=atmega2560 -DF_CPU=16000000UL -Os -std=gnu99 -Wall -Wextra
+          -Wconversion -Werror -o ${HC_UART_ECHO_ELF} ${CMAKE_CURRENT_SOURCE_DIR}/hil/avr/uart_echo.c
+  COMMAND ${HC_AVR_OBJCOPY_HIL} -O ihex -R .eeprom ${HC_UART_ECHO_ELF} ${HC_UART_ECHO_HEX}
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hil/avr/uart_echo.c
+  COMMENT "avr-gcc: tests/hil/avr/uart_echo.c"
+  VERBATIM)
+add_custom_target(hil_avr_programs DEPENDS ${HC_UART_ECHO_ELF} ${HC_UART_ECHO_HEX})
+
+if(TARGET vboard_test)
+  add_dependencies(vboard_test hil_avr_programs)
+  target_compile_definitions(vboard_test PRIVATE HC_UART_ECHO_ELF="${HC_UART_ECHO_ELF}")
+endif()
+
+# Slower checks (label hil): flashing through avrdude and the virtual bootloader, real-time
+# throttling, and the real firmware once cmake/firmware.cmake builds it.
+add_executable(vboard_hil_check ${CMAKE_CURRENT_SOURCE_DIR}/hil/vboard_hil_check.cpp)
+target_link_libraries(vboard_hil_check PRIVATE hc_hil GTest::gtest GTest::gtest_main hc_warnings)
+target_include_directories(vboard_hil_check PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(vboard_hil_check hil_avr_programs)
+target_compile_definitions(vboard_hil_check PRIVATE HC_UART_ECHO_ELF="${HC_UART_ECHO_ELF}"
+                                                    HC_UART_ECHO_HEX="${HC_UART_ECHO_HEX}")
+if(HC_AVRDUDE_HIL)
+  target_compile_definitions(vboard_hil_check PRIVATE HC_AVRDUDE="${HC_AVRDUDE_HIL}")
+endif()
+if(HC_FIRMWARE_ELF)
+  target_compile_definitions(vboard_hil_check PRIVATE HC_FIRMWARE_ELF="${HC_FIRMWARE_ELF}")
+  if(TARGET firmware)
+    add_dependencies(vboard_hil_check firmware)
+  endif()
+endif()
+gtest_discover_tests(vboard_hil_check TEST_PREFIX hil. PROPERTIES LABELS hil TIMEOUT 120
+                     DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,238 @@
+// Virtual board (hil/vboard.hpp) against its own AVR test program, tests/hil/avr/uart_echo.c
+// (built by tests/cmake/hil.cmake): boot, UART echo through the pty, UART flow control, the baud
+// rate the firmware set, ADC millivolt injection (direct and scheduled in emulated cycles),
+// simavr's ADC scaling, parallel instances, reset on open, and errors for bad input.
+#include "hil/vboard.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "hil/pty_transport.hpp"
+
+namespace hc::hil {
+namespace {
+
+using namespace std::chrono_literals;
+
+const std::string kEcho = HC_UART_ECHO_ELF;
+
+VBoardConfig echo_config() {
+  VBoardConfig c;
+  c.elf = kEcho;
+  c.wait_for_client = true;  // nothing is lost before the test opens the pty
+  return c;
+}
+
+std::string as_text(const std::vector<uint8_t>& b) {
+  return std::string(b.begin(), b.end());
+}
+
+// Bytes that uart_echo echoes (0xF0..0xF8 are its commands).
+std::vector<uint8_t> echo_payload(size_t n, uint32_t seed) {
+  std::vector<uint8_t> out(n);
+  for (size_t i = 0; i < n; ++i) {
+    seed = seed * 1664525u + 1013904223u;
+    uint8_t b = static_cast<uint8_t>(seed >> 24);
+    if (b >= 0xF0 && b <= 0xF8) b = static_cast<uint8_t>(b - 0x80);
+    out[i] = b;
+  }
+  return out;
+}
+
+uint16_t query_adc(PtyTransport& t, uint8_t ch) {
+  t.write({static_cast<uint8_t>(0xF0 | ch)});
+  const auto r = t.read_bytes(3, 2000ms);
+  EXPECT_EQ(r.size(), 3u);
+  if (r.size() != 3) return 0xFFFF;
+  EXPECT_EQ(r[0], 0xF0 | ch);
+  return static_cast<uint16_t>(r[1] | (r[2] << 8));
+}
+
+TEST(VBoardTest, BootsTheElfAndEchoesBytesThroughItsPty) {
+  VBoard board(echo_config());
+  board.start();
+  PtyTransport t(board.pty_path());
+  EXPECT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  const auto payload = echo_payload(300, 1);
+  t.write(payload);
+  EXPECT_EQ(t.read_bytes(payload.size(), 3000ms), payload);
+  const VBoardStats st = board.stats();
+  EXPECT_EQ(st.bytes_to_board, 300u);
+  EXPECT_EQ(st.bytes_from_board, 305u);
+  EXPECT_EQ(st.bytes_dropped_no_client, 0u);
+}
+
+TEST(VBoardTest, ReportsTheBaudRateTheFirmwareSet) {
+  VBoard board(echo_config());
+  EXPECT_EQ(board.uart_baud(), 0u);  // before the firmware wrote UBRR0L
+  board.start();
+  PtyTransport t(board.pty_path());
+  ASSERT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  // U2X0 = 1, UBRR0 = 16: 16 MHz / 8 / 17.
+  EXPECT_EQ(board.uart_baud(), 117647u);
+}
+
+TEST(VBoardTest, HoldsHostBytesUntilTheFirmwareEnablesItsReceiverAndTheFifoHasRoom) {
+  VBoard board(echo_config());
+  board.start();
+  PtyTransport t(board.pty_path());
+  // Sent while the firmware is still sampling its boot ADC run (receiver off), and far more
+  // than simavr's 64-byte RX FIFO: every byte must arrive, in order.
+  const auto payload = echo_payload(3000, 2);
+  t.write(payload);
+  EXPECT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  EXPECT_EQ(t.read_bytes(payload.size(), 5000ms), payload);
+}
+
+TEST(VBoardTest, AdcReadsInjectedMillivoltsWithSimavrScaling) {
+  VBoard board(echo_config());
+  board.start();
+  PtyTransport t(board.pty_path());
+  ASSERT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  // simavr 1.6: code = mV * 1023 / Vref (truncated), clipped to 1023; Vref = AVcc = 5000 mV.
+  const struct {
+    uint8_t ch;
+    uint32_t mv;
+    uint16_t code;
+  } cases[] = {{0, 0, 0},       {1, 1, 0},       {2, 5, 1},       {3, 2500, 511},
+               {4, 4995, 1021}, {5, 5000, 1023}, {6, 4996, 1022}, {7, 6000, 1023}};
+  for (const auto& c : cases) {
+    board.set_adc_mv(c.ch, c.mv);
+    EXPECT_EQ(query_adc(t, c.ch), c.code) << "channel " << int(c.ch) << " at " << c.mv << " mV";
+  }
+}
+
+TEST(VBoardTest, AdcScheduleIsAppliedAtEmulatedCyclesNotWallClock) {
+  // uart_echo samples ADC0 at 1, 2, ..., 20 ms after reset (+ one conversion). The schedule
+  // switches 1000 mV -> 3000 mV at 10.5 ms: samples 0..9 see 1000 mV, 10..19 see 3000 mV,
+  // however fast or slow the host runs the emulation.
+  VBoardConfig c = echo_config();
+  c.adc_schedule = {adc_event_at_time(0.0, 0, 1000), adc_event_at_time(0.0105, 0, 3000)};
+  VBoard board(c);
+  board.start();
+  PtyTransport t(board.pty_path());
+  ASSERT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  t.write({0xF8});
+  const auto r = t.read_bytes(41, 3000ms);
+  ASSERT_EQ(r.size(), 41u);
+  EXPECT_EQ(r[0], 0xF8);
+  for (size_t i = 0; i < 20; ++i) {
+    const uint16_t code = static_cast<uint16_t>(r[1 + 2 * i] | (r[2 + 2 * i] << 8));
+    EXPECT_EQ(code, i < 10 ? 204 : 613) << "boot sample " << i;  // 1000*1023/5000, 3000*1023/5000
+  }
+  EXPECT_EQ(board.stats().adc_events_applied, 2u);
+}
+
+TEST(VBoardTest, ParallelBoardsGetTheirOwnPtys) {
+  VBoard a(echo_config()), b(echo_config());
+  ASSERT_NE(a.pty_path(), b.pty_path());
+  a.start();
+  b.start();
+  PtyTransport ta(a.pty_path()), tb(b.pty_path());
+  ASSERT_EQ(as_text(ta.read_bytes(5, 3000ms)), "ECHO\n");
+  ASSERT_EQ(as_text(tb.read_bytes(5, 3000ms)), "ECHO\n");
+  const auto pa = echo_payload(100, 3), pb = echo_payload(100, 4);
+  ta.write(pa);
+  tb.write(pb);
+  EXPECT_EQ(ta.read_bytes(100, 3000ms), pa);
+  EXPECT_EQ(tb.read_bytes(100, 3000ms), pb);
+}
+
+TEST(VBoardTest, OutputWithoutAClientIsCountedAsDroppedAndResetOnOpenRebootsTheBoard) {
+  VBoardConfig c;
+  c.elf = kEcho;
+  c.reset_on_open = true;
+  VBoard board(c);
+  board.start();
+  ASSERT_TRUE(board.wait_for_cycle(16000 * 40, 5000ms));  // 40 ms: the banner went out
+  EXPECT_EQ(board.stats().bytes_dropped_no_client, 5u);
+  PtyTransport t(board.pty_path());  // the open resets the board, like a Mega's DTR
+  EXPECT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  EXPECT_EQ(board.stats().resets, 1u);
+}
+
+TEST(VBoardTest, SymlinkPointsAtThePtyAndIsRemovedOnDestruction) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("hc_vboard_" + std::to_string(::getpid()) + "_link");
+  std::filesystem::create_directories(dir);
+  const std::string link = (dir / "ttyVB0").string();
+  {
+    VBoardConfig c = echo_config();
+    c.link_path = link;
+    VBoard board(c);
+    EXPECT_EQ(board.port_path(), link);
+    EXPECT_EQ(std::filesystem::read_symlink(link).string(), board.pty_path());
+    EXPECT_TRUE(is_pty_path(link));
+    board.start();
+    PtyTransport t(link);
+    EXPECT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  }
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(link)));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(VBoardTest, StopsCleanlyAndClientsSeeTheDisconnect) {
+  auto board = std::make_unique<VBoard>(echo_config());
+  board->start();
+  PtyTransport t(board->pty_path());
+  ASSERT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  board->stop();
+  EXPECT_FALSE(board->running());
+  const uint64_t c = board->cycles();
+  EXPECT_EQ(board->cycles(), c);  // the clock no longer moves
+  EXPECT_EQ(board->failure(), "");
+  board.reset();  // closes the pty master
+  uint8_t b = 0;
+  EXPECT_THROW(t.read(&b, 1, 1000ms), TransportClosed);
+}
+
+TEST(VBoardTest, StopsAtMaxCycles) {
+  VBoardConfig c;
+  c.elf = kEcho;
+  c.max_cycles = 160000;  // 10 ms
+  VBoard board(c);
+  board.start();
+  for (int i = 0; i < 5000 && board.running(); ++i) std::this_thread::sleep_for(1ms);
+  EXPECT_FALSE(board.running());
+  EXPECT_GE(board.cycles(), 160000u);
+  EXPECT_LT(board.cycles(), 160000u + 8);  // stopped within one instruction
+}
+
+TEST(VBoardTest, RejectsMissingNonElfAndNonAvrFilesWithClearErrors) {
+  auto error_of = [](const std::string& elf) {
+    VBoardConfig c;
+    c.elf = elf;
+    try {
+      VBoard b(c);
+    } catch (const VBoardError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_of("/nonexistent/fw.elf").find("no such file"), std::string::npos);
+  const auto txt =
+      std::filesystem::temp_directory_path() / ("hc_vboard_" + std::to_string(::getpid()) + ".hex");
+  std::ofstream(txt) << ":00000001FF\n";
+  EXPECT_NE(error_of(txt.string()).find("not an ELF file"), std::string::npos);
+  std::filesystem::remove(txt);
+  EXPECT_NE(error_of("/bin/sh").find("not an AVR ELF"), std::string::npos);
+  EXPECT_NE(error_of("").find("no firmware ELF"), std::string::npos);
+}
+
+TEST(VBoardTest, RefusesAdcChannelsSimavrDoesNotModel) {
+  VBoard board(echo_config());
+  EXPECT_THROW(board.set_adc_mv(8, 1000), VBoardError);
+  EXPECT_THROW(board.schedule_adc({AdcEvent{0, 15, 1000}}), VBoardError);
+  VBoardConfig c = echo_config();
+  c.adc_schedule = {AdcEvent{0, 9, 1}};
+  EXPECT_THROW(VBoard b(c), VBoardError);
+  EXPECT_THROW(adc_event_at_time(-1.0, 0, 0), VBoardError);
+}
+
+}  // namespace
+}  // namespace hc::hil
