@@ -38,6 +38,15 @@ void put_u32(uint32_t v) {
   put_str(buf + i);
 }
 
+void put_i32(int32_t v) {
+  if (v < 0) {
+    put_str("-");
+    put_u32(static_cast<uint32_t>(-(v + 1)) + 1u);
+  } else {
+    put_u32(static_cast<uint32_t>(v));
+  }
+}
+
 // Codes per channel (l, r, m for carrier 0, then carrier 1) of the benchmark frames; each
 // channel gets 10 conversions of code + (i % 3) so the sums are not round numbers.
 const uint16_t kCases[][6] = {
@@ -91,7 +100,7 @@ int main() {
     put_str(" cycles=");
     put_u32(cyc);
     put_str(" x0_um=");
-    put_u32(static_cast<uint32_t>(out.carrier[0].x_um));
+    put_i32(out.carrier[0].x_um);
     put_str("\n");
   }
   put_str("frame_cycles max=");

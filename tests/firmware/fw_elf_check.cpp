@@ -9,6 +9,7 @@
 // exit status 1 if a check fails, 2 if the ELF cannot be read. CTest:
 // Firmware.ElfRunsAllModesInSimavr.
 #include <simavr/avr_adc.h>
+#include <simavr/avr_eeprom.h>
 #include <simavr/avr_uart.h>
 #include <simavr/sim_avr.h>
 #include <simavr/sim_elf.h>
@@ -49,6 +50,7 @@ bool g_in_isr = false;
 uint16_t g_isr_sp = 0;
 uint64_t g_isr_cycles = 0;
 int g_failures = 0;
+uint16_t g_min_sp = 0xFFFF;
 
 void on_out(avr_irq_t*, uint32_t v, void*) {
   if (g_dec.push(static_cast<uint8_t>(v)))
@@ -92,6 +94,8 @@ void run(avr_irq_t* uart_in, uint64_t cycles) {
         }
       }
     }
+    const uint16_t sp_now = stack_pointer();
+    if (sp_now < g_min_sp) g_min_sp = sp_now;
     const uint64_t c0 = g_avr->cycle;
     const int st = avr_run(g_avr);
     if (g_in_isr) {
@@ -119,6 +123,12 @@ void check(bool ok, const char* what) {
     std::printf("FAIL: %s\n", what);
     ++g_failures;
   }
+}
+
+void send_empty(uint8_t type) {
+  uint8_t buf[p::kMaxWireFrame];
+  const uint16_t n = p::encode_empty(type, g_seq++, buf, sizeof buf);
+  g_in.insert(g_in.end(), buf, buf + n);
 }
 
 p::SamplesMsg block(uint32_t i) {
@@ -340,5 +350,47 @@ int main(int argc, char** argv) {
   check(live >= 99 && live <= 101 && codes_ok,
         "live: 100 frames/s of the injected millivolts' codes");
   check(min_d >= 9990 && max_d <= 10010, "live: frame period 10 ms +- 10 us");
+  // Configuration through EEPROM and a reset, then a corrupted EEPROM.
+  p::SetModeMsg idle{p::kModeIdle, 0};
+  send(p::encode_set_mode, idle);
+  wait_msg(in, 16000 * 50);
+  p::DeviceConfig c = p::default_device_config();
+  c.pipeline.z_um = 2345678;
+  c.pipeline.cal[1].psi.b = -4242;
+  c.adc_input[3] = 11;
+  send(p::encode_set_config, c);
+  check(wait_msg(in, 16000 * 50) && g_msgs.back().type == p::msg::kConfig,
+        "SET_CONFIG answered by CONFIG");
+  send_empty(p::msg::kSaveConfig);
+  check(wait_msg(in, 16000000) && g_msgs.back().type == p::msg::kAck, "SAVE_CONFIG acknowledged");
+  auto after_reset = [&](uint8_t want_status, int32_t want_z, const char* what) {
+    avr_reset(g_avr);
+    run(in, 16000 * 20);
+    g_dec = p::Decoder(p::kSideHost);
+    p::HelloReq hh{p::kProtocolVersion, 77};
+    send(p::encode_hello, hh);
+    p::HelloResp r{};
+    const bool got = wait_msg(in, 16000 * 50) && g_msgs.back().type == p::msg::kHelloResp &&
+                     p::parse_hello_resp(g_msgs.back().payload.data(),
+                                         static_cast<uint16_t>(g_msgs.back().payload.size()), &r);
+    send_empty(p::msg::kGetConfig);
+    p::ConfigMsg cm{};
+    const bool got_cfg = wait_msg(in, 16000 * 50) && g_msgs.back().type == p::msg::kConfig &&
+                         p::parse_config(g_msgs.back().payload.data(),
+                                         static_cast<uint16_t>(g_msgs.back().payload.size()), &cm);
+    std::printf("after reset: eeprom status %u, z_um %d, reset flags %u\n", r.eeprom_status,
+                cm.config.pipeline.z_um, r.reset_flags);
+    check(got && got_cfg && r.eeprom_status == want_status && cm.config.pipeline.z_um == want_z,
+          what);
+  };
+  after_reset(p::kEepromOk, 2345678, "saved configuration back after a reset");
+  avr_eeprom_desc_t ee = {nullptr, 0, 128};
+  avr_ioctl(g_avr, AVR_IOCTL_EEPROM_GET, &ee);
+  if (ee.ee) ee.ee[40] = static_cast<uint8_t>(ee.ee[40] ^ 0x01);  // one bit of slot 0's image
+  after_reset(p::kEepromBadCrc, p::default_device_config().pipeline.z_um,
+              "a corrupted image gives the defaults and says bad CRC");
+
+  // RAMEND = 0x21FF: the stack grows down from it.
+  std::printf("stack: deepest %u bytes below RAMEND over the whole run\n", 0x21FFu - g_min_sp);
   return g_failures == 0 ? 0 : 1;
 }
