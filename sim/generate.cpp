@@ -8,6 +8,7 @@
 
 #include "dsp/chain.hpp"
 #include "sim/chain_json.hpp"
+#include "sim/frames.hpp"
 #include "sim/vector_set.hpp"
 #include "sim/world.hpp"
 
@@ -83,6 +84,7 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
   const uint64_t points = frames * (kSamplesPerFrame / kSamplesPerEnvelope) + 2;
   const World world(s.world, s.duration_s);
   const ChainParams cp = chain_params(s);
+  const FirmwareSetup fws = firmware_setup(s);
 
   std::vector<SynthesisPoint> stim(points);
   for (uint64_t j = 0; j < points; ++j) stim[j] = world.point(j);
@@ -95,6 +97,7 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
   vec::CsvWriter& adc = w.stream("adc", kAdcColumns);
   vec::CsvWriter& pll = w.stream("pll", kPllColumns);
   vec::CsvWriter& digests = w.stream("digests", digest_columns());
+  vec::CsvWriter& frames_out = w.stream("frames", frames_columns());
 
   Chain chain(cp);
   const PointSource src = [&stim](uint64_t j) {
@@ -117,6 +120,9 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
     const Truth t = world.truth_at((static_cast<double>(k) + 0.5) / 100.0);
     truth.row({static_cast<int64_t>(k), t.t_us, t.x_um, t.y_um, t.z_um, t.heading_urad, t.roll_urad,
                t.pitch_urad});
+    // The firmware core on this frame's codes, with the truth heading (motion capture).
+    frames_out.row(frame_row(fws.config, static_cast<int64_t>(k), f.conversions, f.locked,
+                             heading_turns_from_urad(t.heading_urad)));
     sum.conversions += f.conversions.size();
     for (int c = 0; c < kNumCarriers; ++c) {
       locked[c] += f.locked[c] ? 1 : 0;
@@ -155,6 +161,7 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
                     {"digests", "FNV-1a 64 as int64 (the uint64 bit pattern)"}};
   m["chain"] = vec::chain_params_to_json(cp);
   m["coefficients"] = vec::chain_coeffs_json(cp);
+  m["firmware"] = firmware_setup_to_json(fws);
   m["summary"] = {{"conversions", sum.conversions},
                   {"locked_fraction", {sum.locked_fraction[0], sum.locked_fraction[1]}},
                   {"full_scale_codes_while_locked", sum.saturated_codes}};
@@ -279,9 +286,17 @@ VerifyReport verify_vector_set(const std::string& dir, const Progress& progress)
     }
 
     const vec::Table g_lockin = vs.load("lockin"), g_adc = vs.load("adc"), g_pll = vs.load("pll"),
-                     g_dig = vs.load("digests");
+                     g_dig = vs.load("digests"), g_frames = vs.load("frames"),
+                     truth = vs.load("truth");
     StreamComparer c_lockin("lockin", "lockin", g_lockin), c_adc("adc", "adc", g_adc),
-        c_pll("pll", "pll", g_pll), c_dig("all", "digests", g_dig);
+        c_pll("pll", "pll", g_pll), c_dig("all", "digests", g_dig),
+        c_frames("firmware", "frames", g_frames);
+    const FirmwareSetup fws = firmware_setup_from_json(m.at("firmware"), "manifest.firmware");
+    const size_t t_heading = truth.col("heading_urad");
+    if (truth.rows() != frames) {
+      throw vec::VectorSetError(dir + "/truth.csv has " + std::to_string(truth.rows()) +
+                                " rows, the manifest says " + std::to_string(frames) + " frames");
+    }
 
     Chain chain(cp);
     const PointSource src = [&points](uint64_t j) {
@@ -307,6 +322,8 @@ VerifyReport verify_vector_set(const std::string& dir, const Progress& progress)
         }
       }
       c_dig.add(rows.digests);
+      c_frames.add(frame_row(fws.config, static_cast<int64_t>(k), f.conversions, f.locked,
+                             heading_turns_from_urad(truth.at(k, t_heading))));
       if (progress && ((k + 1) % 50 == 0 || k + 1 == frames)) progress(k + 1, frames);
     }
     rep.checks.push_back(c_lockin.finish());
@@ -320,6 +337,7 @@ VerifyReport verify_vector_set(const std::string& dir, const Progress& progress)
                     std::to_string(rep.first_divergent_checkpoint) + " (" + dig.message + ")";
     }
     rep.checks.push_back(dig);
+    rep.checks.push_back(c_frames.finish());
     rep.ok = std::all_of(rep.checks.begin(), rep.checks.end(),
                          [](const StreamCheck& c) { return c.passed; });
   } catch (const std::exception& e) {

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "dsp/prng.hpp"
+#include "sim/frames.hpp"
 
 namespace hc::sim {
 
@@ -103,6 +104,19 @@ const KeyDef kKeys[] = {
     {"vibration.jitter_deg", "number", "deg", "0",
      "rms of a white roll/pitch jitter resampled every 1 ms, 0 .. 10"},
 
+    {"firmware.z_m", "number", "m", "LED 0 height above trajectory.center_m",
+     "the known height Z the firmware multiplies Eq. 1 by, > 0"},
+    {"firmware.calibration", "string", "-", "\"geometric\"",
+     "Eq. 1 coefficients: \"geometric\" (fitted to the exact cosine-sensitivity geometry) or a "
+     "calibration file written by hypercube calibrate, relative to the scenario file"},
+    {"firmware.geometric_half_angle_deg", "number", "deg", "20",
+     "geometric calibration: LED directions within this angle of the boresight, 0.5 .. 54"},
+    {"firmware.min_sum", "integer", "codes", "100",
+     "weak-signal threshold on S_r + S_l (summed codes of a frame), 0 .. 65535"},
+    {"firmware.sat_code", "integer", "code", "1023", "a code >= this flags saturation, 1 .. 1023"},
+    {"firmware.expected_count", "integer", "-", "the ADC schedule's",
+     "conversions per channel per frame the firmware expects, 0 (not checked) .. 64"},
+
     {"chain.tia.rf_kohm", "number", "kOhm", "100", "TIA feedback resistor"},
     {"chain.tia.cf_pf", "number", "pF", "10", "TIA feedback capacitor"},
     {"chain.tia.hp_hz", "number", "Hz", "300", "AC-coupling corner"},
@@ -136,9 +150,10 @@ const KeyDef kKeys[] = {
      "input-referred amplifier current-noise floor"},
 };
 
-const char* const kTables[] = {
-    "scenario",  "sensor",         "led",       "ambient",      "trajectory", "vibration",  "chain",
-    "chain.tia", "chain.bandpass", "chain.pll", "chain.lockin", "chain.adc",  "chain.noise"};
+const char* const kTables[] = {"scenario",   "sensor",         "led",       "ambient",
+                               "trajectory", "vibration",      "firmware",  "chain",
+                               "chain.tia",  "chain.bandpass", "chain.pll", "chain.lockin",
+                               "chain.adc",  "chain.noise"};
 
 // Keys that apply only to one trajectory kind.
 const std::map<std::string, std::string>& kind_of_key() {
@@ -979,6 +994,38 @@ void read_chain(const Reader& r, ChainParams& c) {
       r.number("chain.noise.amp_floor_pa_rthz", c.synth.noise.amp_floor_pa_rthz);
 }
 
+void read_firmware(const Reader& r, FirmwareParams& f, const std::string& origin,
+                   uint8_t schedule_count) {
+  if (r.has("firmware.z_m")) {
+    f.z_m = r.number("firmware.z_m", 0);
+    require(r, "firmware.z_m", f.z_m > 0 && f.z_m < 2000, "> 0 and < 2000 (m)", f.z_m);
+  }
+  f.calibration = r.string("firmware.calibration", f.calibration);
+  if (f.calibration.empty()) {
+    r.fail("firmware.calibration",
+           "firmware.calibration is empty: give \"geometric\" or a calibration file");
+  }
+  if (f.calibration != "geometric") {
+    const std::filesystem::path p(f.calibration);
+    f.calibration_path =
+        p.is_absolute() ? p.string() : (std::filesystem::path(origin).parent_path() / p).string();
+  }
+  f.geometric_half_angle_deg =
+      r.number("firmware.geometric_half_angle_deg", f.geometric_half_angle_deg);
+  require(r, "firmware.geometric_half_angle_deg",
+          f.geometric_half_angle_deg >= 0.5 && f.geometric_half_angle_deg <= 54,
+          ">= 0.5 and <= 54 (deg)", f.geometric_half_angle_deg);
+  const int64_t ms = r.integer("firmware.min_sum", f.min_sum);
+  require(r, "firmware.min_sum", ms >= 0 && ms <= 65535, "0 .. 65535", static_cast<double>(ms));
+  f.min_sum = static_cast<uint16_t>(ms);
+  const int64_t sat = r.integer("firmware.sat_code", f.sat_code);
+  require(r, "firmware.sat_code", sat >= 1 && sat <= 1023, "1 .. 1023", static_cast<double>(sat));
+  f.sat_code = static_cast<uint16_t>(sat);
+  const int64_t ec = r.integer("firmware.expected_count", schedule_count);
+  require(r, "firmware.expected_count", ec >= 0 && ec <= 64, "0 .. 64", static_cast<double>(ec));
+  f.expected_count = static_cast<uint8_t>(ec);
+}
+
 bool valid_name(const std::string& n) {
   if (n.empty() || n.size() > 100 || n == "." || n == "..") return false;
   for (char ch : n) {
@@ -1128,11 +1175,21 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
   } catch (const std::exception& e) {
     throw ScenarioError(origin + ": world: " + e.what());
   }
+  uint32_t per_channel = 0;
   try {
     const Chain c(s.chain);
-    (void)c;
+    per_channel = c.schedule().samples_per_channel(0);
+    for (int ch = 1; ch < kNumCarriers * kNumPhotodiodes; ++ch) {
+      if (c.schedule().samples_per_channel(ch) != per_channel) per_channel = 0;
+    }
   } catch (const std::exception& e) {
     throw ScenarioError(origin + ": chain: " + e.what());
+  }
+  read_firmware(r, s.firmware, origin, static_cast<uint8_t>(std::min<uint32_t>(per_channel, 64)));
+  try {
+    (void)firmware_setup(s);  // the calibration and the firmware's own range checks
+  } catch (const ScenarioError& e) {
+    throw ScenarioError(origin + ": firmware: " + e.what());
   }
   return s;
 }

@@ -5,6 +5,7 @@
 #define HC_SIM_SCENARIO_HPP
 
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -14,12 +15,25 @@
 
 namespace hc::sim {
 
+// The [firmware] section: how the firmware core (firmware/core/frame_pipeline.hpp) is configured
+// for the set's golden frames (sim/frames.hpp makes it a fw::PipelineConfig).
+struct FirmwareParams {
+  double z_m = std::numeric_limits<double>::quiet_NaN();  // NaN: LED 0's height above the path
+  std::string calibration = "geometric";  // "geometric" or a calibration file (as written)
+  std::string calibration_path;           // the file, resolved against the scenario's folder
+  double geometric_half_angle_deg = 20;   // extent of the geometric fit
+  uint16_t min_sum = 100;
+  uint16_t sat_code = 1023;
+  uint8_t expected_count = 10;  // 0: not checked; default: the ADC schedule's per-channel count
+};
+
 struct Scenario {
   std::string name;  // [scenario] name: also the vector set's folder name
   std::string description;
   double duration_s = 1.0;  // > 0, <= 600
   uint64_t seed = 1;        // master seed: noise, ADC noise, vibration derive from it
   WorldParams world;
+  FirmwareParams firmware;  // the firmware core's configuration for the golden frames
   ChainParams chain;        // the receiver: TIA, band-pass, PLL, lock-in, ADC, schedule
   std::string source_toml;  // the file's text, as read (recorded in the manifest)
 };

@@ -20,7 +20,8 @@
 
 namespace hc::vec {
 
-static const int kFormatVersion = 1;
+// 2: the golden `frames` stream (firmware core) and the manifest's "firmware" object.
+static const int kFormatVersion = 2;
 
 // Every reading or writing problem: the message names the folder/file (and line:column for a
 // CSV), what is wrong and what to do.

@@ -94,7 +94,7 @@ TEST_F(GenerateTest, FreshSetVerifiesBitExact) {
   EXPECT_TRUE(r.ok) << r.error;
   EXPECT_EQ(r.name, "tiny");
   EXPECT_EQ(r.first_divergent_checkpoint, -1);
-  ASSERT_EQ(r.checks.size(), 5u);  // design, lockin, adc, pll, digests
+  ASSERT_EQ(r.checks.size(), 6u);  // design, lockin, adc, pll, digests, frames
   for (const auto& c : r.checks)
     EXPECT_TRUE(c.passed) << c.block << "." << c.stream << ": " << c.message;
   const vec::VectorSet vs(set_.string());
@@ -111,7 +111,7 @@ TEST_F(GenerateTest, SameScenarioAndSeedGiveByteIdenticalFiles) {
     EXPECT_EQ(read(e.path()), read(again / e.path().filename())) << e.path().filename();
     ++files;
   }
-  EXPECT_EQ(files, 7u);  // manifest + 6 streams
+  EXPECT_EQ(files, 8u);  // manifest + 7 streams
   const fs::path other = root_ / "other";
   sim::generate_vector_set(sim::parse_scenario(kTiny, "tiny.toml", {"scenario.seed=6"}),
                            other.string(), false);
@@ -190,7 +190,9 @@ TEST_F(GenerateTest, WrongFormatVersionIsRejectedWithBothVersions) {
   const sim::VerifyReport r = sim::verify_vector_set(set_.string());
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.error.find("7"), std::string::npos) << r.error;
-  EXPECT_NE(r.error.find("1"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("this build reads " + std::to_string(vec::kFormatVersion)),
+            std::string::npos)
+      << r.error;
 }
 
 TEST_F(GenerateTest, TruncatedCsvIsAClearError) {
@@ -205,9 +207,9 @@ TEST_F(GenerateTest, TruncatedCsvIsAClearError) {
 TEST_F(GenerateTest, ReportsForCiNameEveryStream) {
   std::vector<sim::VerifyReport> rs = {sim::verify_vector_set(set_.string())};
   const std::string x = sim::junit_xml(rs);
-  EXPECT_NE(x.find("<testsuite name=\"tiny\" tests=\"5\" failures=\"0\""), std::string::npos) << x;
+  EXPECT_NE(x.find("<testsuite name=\"tiny\" tests=\"6\" failures=\"0\""), std::string::npos) << x;
   EXPECT_NE(x.find("name=\"adc.adc\""), std::string::npos);
   const nlohmann::json j = sim::reports_json(rs);
   EXPECT_TRUE(j["ok"].get<bool>());
-  EXPECT_EQ(j["sets"][0]["checks"].size(), 5u);
+  EXPECT_EQ(j["sets"][0]["checks"].size(), 6u);
 }

@@ -77,7 +77,7 @@ TEST_F(VectorSetTest, RoundTripPreservesEveryValueAndTheManifest) {
   write_set(dir_);
   const VectorSet set(dir_);
   EXPECT_TRUE(set.warnings().empty());
-  EXPECT_EQ(set.manifest()["format_version"], 1);
+  EXPECT_EQ(set.manifest()["format_version"], kFormatVersion);
   EXPECT_EQ(set.manifest()["generator"]["name"], "test");
   EXPECT_EQ(set.streams(), (std::vector<std::string>{"adc", "pll"}));
   EXPECT_TRUE(set.has("adc"));
@@ -243,10 +243,10 @@ TEST_F(VectorSetTest, MissingFormatVersionIsRejected) {
 TEST_F(VectorSetTest, OtherFormatVersionIsRejectedWithWhatToDo) {
   write_set(dir_);
   nlohmann::json m = nlohmann::json::parse(slurp(file("manifest.json")));
-  m["format_version"] = 2;
+  m["format_version"] = 1;
   spit(file("manifest.json"), m.dump(2));
   const std::string msg = error_of([&] { VectorSet s(dir_); });
-  EXPECT_NE(msg.find("format version 2 is not supported: this build reads 1; regenerate the set "
+  EXPECT_NE(msg.find("format version 1 is not supported: this build reads 2; regenerate the set "
                      "with hypercube gen"),
             std::string::npos)
       << msg;
@@ -375,7 +375,7 @@ TEST_F(VectorSetTest, NumpyAloneLoadsASetAsDocumented) {
       "def load_set(d):\n"
       "    with open(os.path.join(d, 'manifest.json')) as f:\n"
       "        m = json.load(f)\n"
-      "    if m.get('format_version') != 1:\n"
+      "    if m.get('format_version') != 2:\n"
       "        raise ValueError('unsupported format version')\n"
       "    streams = {}\n"
       "    for name, e in m['files'].items():\n"

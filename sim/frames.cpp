@@ -1,0 +1,285 @@
+#include "sim/frames.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "dsp/estimator_ref.hpp"
+#include "sim/eq1_fit.hpp"
+#include "sim/scenario.hpp"
+
+namespace hc::sim {
+
+namespace {
+
+const char* const kCarrierFields[] = {"locked", "flags", "s_phi_q29", "s_psi_q29",
+                                      "xs_um",  "ys_um", "x_um",      "y_um"};
+constexpr size_t kFieldsPerCarrier = sizeof(kCarrierFields) / sizeof(kCarrierFields[0]);
+
+fw::AxisCoeffs axis_q24(const est::AxisCoeffsRef& a, const std::string& what) {
+  const int64_t raw[5] = {est::coeff_raw_q24(a.a1), est::coeff_raw_q24(a.a2),
+                          est::coeff_raw_q24(a.a3), est::coeff_raw_q24(a.a4),
+                          est::coeff_raw_q24(a.b)};
+  int32_t q[5];
+  for (int i = 0; i < 5; ++i) {
+    if (fw::coeff_from_raw_q24(raw[i], &q[i]) != fw::kCheckOk) {
+      throw ScenarioError(what + ": coefficient " + std::to_string(i + 1) +
+                          " does not fit the firmware's Q7.24 range [-128, 128)");
+    }
+  }
+  return {q[0], q[1], q[2], q[3], q[4]};
+}
+
+nlohmann::json axis_json(const fw::AxisCoeffs& a) {
+  return nlohmann::json::array({a.a1, a.a2, a.a3, a.a4, a.b});
+}
+
+int64_t get_int(const nlohmann::json& j, const std::string& key, const std::string& where,
+                int64_t lo, int64_t hi) {
+  if (!j.contains(key) || !j.at(key).is_number_integer()) {
+    throw vec::VectorSetError(where + "." + key + ": missing or not an integer");
+  }
+  const int64_t v = j.at(key).get<int64_t>();
+  if (v < lo || v > hi) {
+    throw vec::VectorSetError(where + "." + key + " = " + std::to_string(v) + " is outside [" +
+                              std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  return v;
+}
+
+fw::AxisCoeffs axis_from_json(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 5) {
+    throw vec::VectorSetError(where + ": expected an array of 5 Q7.24 integers (a1..a4, b)");
+  }
+  int32_t q[5];
+  for (size_t i = 0; i < 5; ++i) {
+    if (!j[i].is_number_integer()) {
+      throw vec::VectorSetError(where + "[" + std::to_string(i) + "]: not an integer");
+    }
+    const int64_t v = j[i].get<int64_t>();
+    if (fw::coeff_from_raw_q24(v, &q[i]) != fw::kCheckOk) {
+      throw vec::VectorSetError(where + "[" + std::to_string(i) + "] = " + std::to_string(v) +
+                                " overflows Q7.24 (int32)");
+    }
+  }
+  return {q[0], q[1], q[2], q[3], q[4]};
+}
+
+const char* check_name(uint8_t code) {
+  switch (code) {
+    case fw::kCheckCoeffOverflow:
+      return "a coefficient overflows Q7.24";
+    case fw::kCheckBadHeight:
+      return "the height Z must be > 0";
+    case fw::kCheckBadSatCode:
+      return "sat_code must be 1..1023";
+    case fw::kCheckOutputOverflow:
+      return "the coefficients times Z could overflow the int32 um position";
+    case fw::kCheckBadCount:
+      return "expected_count exceeds 64 conversions per channel";
+    default:
+      return "rejected";
+  }
+}
+
+}  // namespace
+
+uint32_t heading_turns_from_urad(int64_t heading_urad) {
+  static constexpr double kTurnsPerUrad = 4294967296.0 / 6283185.307179586;  // 2^32 / (2 pi 1e6)
+  const int64_t t = std::llround(static_cast<double>(heading_urad) * kTurnsPerUrad);
+  return static_cast<uint32_t>(static_cast<uint64_t>(t));  // modulo 2^32
+}
+
+const std::vector<std::string>& frames_columns() {
+  static const std::vector<std::string> c = [] {
+    std::vector<std::string> v = {"frame", "heading_turns"};
+    for (int k = 0; k < kNumCarriers; ++k) {
+      for (const char* f : kCarrierFields) v.push_back("c" + std::to_string(k) + "_" + f);
+    }
+    return v;
+  }();
+  return c;
+}
+
+size_t frames_col(int carrier, const std::string& field) {
+  for (size_t i = 0; i < kFieldsPerCarrier; ++i) {
+    if (field == kCarrierFields[i]) return 2 + static_cast<size_t>(carrier) * kFieldsPerCarrier + i;
+  }
+  throw std::invalid_argument("frames.csv has no field '" + field + "'");
+}
+
+std::vector<int64_t> frame_row(const fw::PipelineConfig& cfg, int64_t frame,
+                               const std::vector<ChainConversion>& conversions,
+                               const bool locked[kNumCarriers], uint32_t heading_turns) {
+  fw::FrameAccumulator acc;
+  for (const ChainConversion& c : conversions) {
+    acc.add(static_cast<uint8_t>(c.channel), c.code);
+  }
+  fw::FrameOutput out;
+  process_frame(cfg, acc, locked, heading_turns, out);
+  std::vector<int64_t> row = {frame, static_cast<int64_t>(heading_turns)};
+  for (int k = 0; k < kNumCarriers; ++k) {
+    const fw::CarrierOutput& o = out.carrier[k];
+    row.insert(row.end(), {locked[k] ? 1 : 0, o.flags, o.s_phi_q29, o.s_psi_q29, o.xs_um, o.ys_um,
+                           o.x_um, o.y_um});
+  }
+  return row;
+}
+
+std::vector<std::vector<int64_t>> recompute_frames(const fw::PipelineConfig& cfg,
+                                                   const vec::Table& adc,
+                                                   const vec::Table& frames) {
+  const size_t a_frame = adc.col("frame"), a_ch = adc.col("channel"), a_code = adc.col("code");
+  const size_t f_frame = frames.col("frame"), f_head = frames.col("heading_turns");
+  size_t f_locked[kNumCarriers];
+  for (int k = 0; k < kNumCarriers; ++k) {
+    f_locked[k] = frames.col("c" + std::to_string(k) + "_locked");
+  }
+  std::vector<std::vector<int64_t>> rows;
+  rows.reserve(frames.rows());
+  size_t i = 0;
+  std::vector<ChainConversion> conv;
+  for (size_t r = 0; r < frames.rows(); ++r) {
+    const int64_t k = frames.at(r, f_frame);
+    if (i < adc.rows() && adc.at(i, a_frame) < k) {
+      throw vec::VectorSetError("adc.csv row " + std::to_string(i + 2) + " belongs to frame " +
+                                std::to_string(adc.at(i, a_frame)) +
+                                ", which frames.csv does not have (frames out of order?)");
+    }
+    conv.clear();
+    for (; i < adc.rows() && adc.at(i, a_frame) == k; ++i) {
+      const int64_t ch = adc.at(i, a_ch), code = adc.at(i, a_code);
+      if (ch < 0 || ch >= fw::kChannels || code < 0 || code > kAdcMaxCode) {
+        throw vec::VectorSetError("adc.csv row " + std::to_string(i + 2) + ": channel " +
+                                  std::to_string(ch) + " / code " + std::to_string(code) +
+                                  " out of range");
+      }
+      conv.push_back({0, static_cast<int>(ch), static_cast<uint16_t>(code), 0});
+    }
+    bool locked[kNumCarriers];
+    for (int c = 0; c < kNumCarriers; ++c) locked[c] = frames.at(r, f_locked[c]) != 0;
+    const int64_t h = frames.at(r, f_head);
+    if (h < 0 || h > 0xFFFFFFFFll) {
+      throw vec::VectorSetError("frames.csv row " + std::to_string(r + 2) +
+                                ": heading_turns must be 0 .. 2^32-1");
+    }
+    rows.push_back(frame_row(cfg, k, conv, locked, static_cast<uint32_t>(h)));
+  }
+  if (i != adc.rows()) {
+    throw vec::VectorSetError("adc.csv has codes of frame " + std::to_string(adc.at(i, a_frame)) +
+                              " beyond frames.csv's last frame");
+  }
+  return rows;
+}
+
+FirmwareSetup firmware_setup(const Scenario& s) {
+  const FirmwareParams& p = s.firmware;
+  FirmwareSetup f;
+  f.config = fw::default_config();
+  fw::PipelineConfig& c = f.config;
+  const double z_m =
+      std::isnan(p.z_m) ? s.world.led[0].position.z() - s.world.trajectory.center.z() : p.z_m;
+  if (!(z_m > 0 && z_m < 2000)) {
+    throw ScenarioError(s.name + ": firmware.z_m = " + std::to_string(z_m) +
+                        " m: the known height must be > 0 and < 2000 m (by default it is the "
+                        "first LED's height above trajectory.center_m)");
+  }
+  c.z_um = static_cast<int32_t>(std::llround(z_m * 1e6));
+  c.min_sum = p.min_sum;
+  c.sat_code = p.sat_code;
+  c.expected_count = p.expected_count;
+  if (p.calibration.empty() || p.calibration == "geometric") {
+    const Eq1Coeffs g = geometric_calibration(p.geometric_half_angle_deg);
+    for (int k = 0; k < kNumCarriers; ++k) {
+      c.cal[k].phi = axis_q24(g.phi, "firmware.calibration (geometric)");
+      c.cal[k].psi = axis_q24(g.psi, "firmware.calibration (geometric)");
+    }
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "geometric (cosine sensitivity, within %g deg)",
+                  p.geometric_half_angle_deg);
+    f.calibration_source = buf;
+  } else {
+    (void)p.calibration_path;
+    throw ScenarioError(s.name + ": firmware.calibration files are not read by this build yet");
+  }
+  uint8_t bad = 0;
+  const uint8_t rc = fw::check_config(c, &bad);
+  if (rc != fw::kCheckOk) {
+    throw ScenarioError(s.name + ": the firmware would refuse this configuration: " +
+                        check_name(rc) + " (carrier " + std::to_string(bad) + ")");
+  }
+  for (int k = 0; k < kNumCarriers; ++k) {
+    f.led_xy_um[k][0] = std::llround(s.world.led[k].position.x() * 1e6);
+    f.led_xy_um[k][1] = std::llround(s.world.led[k].position.y() * 1e6);
+  }
+  return f;
+}
+
+nlohmann::json firmware_setup_to_json(const FirmwareSetup& f) {
+  const fw::PipelineConfig& c = f.config;
+  nlohmann::json cal = nlohmann::json::array();
+  for (int k = 0; k < kNumCarriers; ++k) {
+    cal.push_back({{"phi_q24", axis_json(c.cal[k].phi)}, {"psi_q24", axis_json(c.cal[k].psi)}});
+  }
+  nlohmann::json led = nlohmann::json::array();
+  for (int k = 0; k < kNumCarriers; ++k) led.push_back({f.led_xy_um[k][0], f.led_xy_um[k][1]});
+  return {{"core", "firmware/core/frame_pipeline.hpp"},
+          {"calibration_source", f.calibration_source},
+          {"calibration", cal},
+          {"z_um", c.z_um},
+          {"min_sum", c.min_sum},
+          {"sat_code", c.sat_code},
+          {"expected_count", c.expected_count},
+          {"led_xy_um", led},
+          {"heading", "the truth heading at the frame's centre (motion capture), Q0.32 turns"}};
+}
+
+FirmwareSetup firmware_setup_from_json(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object()) throw vec::VectorSetError(where + ": expected an object");
+  FirmwareSetup f;
+  f.config = fw::default_config();
+  fw::PipelineConfig& c = f.config;
+  c.z_um = static_cast<int32_t>(get_int(j, "z_um", where, 1, fx::kInt32Max));
+  c.min_sum = static_cast<uint16_t>(get_int(j, "min_sum", where, 0, 65535));
+  c.sat_code = static_cast<uint16_t>(get_int(j, "sat_code", where, 1, fw::kAdcMax));
+  c.expected_count =
+      static_cast<uint8_t>(get_int(j, "expected_count", where, 0, fw::kMaxConversionsPerChannel));
+  if (!j.contains("calibration") || !j.at("calibration").is_array() ||
+      j.at("calibration").size() != static_cast<size_t>(kNumCarriers)) {
+    throw vec::VectorSetError(where + ".calibration: expected one object per carrier (2)");
+  }
+  for (int k = 0; k < kNumCarriers; ++k) {
+    const nlohmann::json& cj = j.at("calibration")[static_cast<size_t>(k)];
+    const std::string w = where + ".calibration[" + std::to_string(k) + "]";
+    if (!cj.is_object() || !cj.contains("phi_q24") || !cj.contains("psi_q24")) {
+      throw vec::VectorSetError(w + ": expected phi_q24 and psi_q24");
+    }
+    c.cal[k].phi = axis_from_json(cj.at("phi_q24"), w + ".phi_q24");
+    c.cal[k].psi = axis_from_json(cj.at("psi_q24"), w + ".psi_q24");
+  }
+  const nlohmann::json* led = j.contains("led_xy_um") ? &j.at("led_xy_um") : nullptr;
+  if (led == nullptr || !led->is_array() || led->size() != static_cast<size_t>(kNumCarriers)) {
+    throw vec::VectorSetError(where + ".led_xy_um: expected [[x, y], [x, y]] (um)");
+  }
+  for (size_t k = 0; k < static_cast<size_t>(kNumCarriers); ++k) {
+    const nlohmann::json& p = (*led)[k];
+    if (!p.is_array() || p.size() != 2 || !p[0].is_number_integer() || !p[1].is_number_integer()) {
+      throw vec::VectorSetError(where + ".led_xy_um[" + std::to_string(k) +
+                                "]: expected [x, y] integers (um)");
+    }
+    f.led_xy_um[k][0] = p[0].get<int64_t>();
+    f.led_xy_um[k][1] = p[1].get<int64_t>();
+  }
+  f.calibration_source = j.contains("calibration_source") && j.at("calibration_source").is_string()
+                             ? j.at("calibration_source").get<std::string>()
+                             : "";
+  uint8_t bad = 0;
+  const uint8_t rc = fw::check_config(c, &bad);
+  if (rc != fw::kCheckOk) {
+    throw vec::VectorSetError(where + ": the firmware would refuse this configuration: " +
+                              check_name(rc) + " (carrier " + std::to_string(bad) + ")");
+  }
+  return f;
+}
+
+}  // namespace hc::sim
