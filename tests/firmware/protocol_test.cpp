@@ -797,6 +797,74 @@ TEST(ProtocolTest, RandomBytesNeverWedgeTheDecoder) {
   }
 }
 
+// A link with 1 % of its bytes damaged (seeded: bit flip, byte lost, byte inserted, byte
+// doubled, in equal shares), 5000 FRAMEs: no damaged frame is ever delivered as a message, each
+// fault costs at most one frame, and every lost frame is accounted for twice over: by the seq
+// gaps the receiver sees and by the decoder's drop counters.
+TEST(ProtocolTest, OnePercentByteFaultsCostAtMostOneFrameEachAndAreAllAccountedFor) {
+  uint64_t s = 0x0123456789ABCDEFu;
+  auto next = [&s]() {
+    s = s * 6364136223846793005u + 1442695040888963407u;
+    return static_cast<uint32_t>(s >> 32);
+  };
+  const uint32_t sent = 5000;
+  std::vector<Bytes> originals;
+  Bytes stream;
+  uint32_t faults = 0;
+  for (uint32_t i = 0; i < sent; ++i) {
+    p::FrameMsg f = sample_frame();
+    f.frame_index = i;
+    f.timestamp_us = i * 10000u;
+    f.carrier[0].x_um = static_cast<int32_t>(next());
+    const Bytes w = wire(p::encode_frame, f, static_cast<uint16_t>(i));
+    p::Decoder ref(p::kSideHost);
+    originals.push_back(feed(ref, w).at(0).payload);
+    const bool last = i + 1 == sent;  // kept intact so the gap count covers the whole run
+    for (uint8_t b : w) {
+      if (last || next() % 100 != 0) {
+        stream.push_back(b);
+        continue;
+      }
+      ++faults;
+      switch (next() % 4) {
+        case 0:
+          stream.push_back(static_cast<uint8_t>(b ^ (1u << (next() % 8))));
+          break;
+        case 1:
+          break;  // lost
+        case 2:
+          stream.push_back(static_cast<uint8_t>(next()));
+          stream.push_back(b);
+          break;
+        default:
+          stream.push_back(b);
+          stream.push_back(b);
+      }
+    }
+  }
+  p::Decoder d(p::kSideHost);
+  p::SeqGapCounter<uint16_t> gaps;
+  uint32_t delivered = 0;
+  uint32_t false_messages = 0;
+  uint32_t first_seq = 0;  // frames lost before the first delivered one precede any gap
+  for (const Received& r : feed(d, stream)) {
+    if (delivered == 0) first_seq = r.seq;
+    ++delivered;
+    gaps.observe(r.seq);
+    if (r.type != p::msg::kFrame || r.payload != originals.at(r.seq)) ++false_messages;
+  }
+  const uint32_t lost = sent - delivered;
+  RecordProperty("faults", static_cast<int>(faults));
+  RecordProperty("lost_frames", static_cast<int>(lost));
+  EXPECT_EQ(false_messages, 0u);
+  EXPECT_GT(faults, 3000u) << "about 1 % of 370000 bytes";
+  EXPECT_GT(lost, 0u) << "a 74-byte frame survives 1 % byte faults with probability 0.99^74 = 48 %";
+  EXPECT_LE(lost, faults) << "one fault costs at most one frame";
+  EXPECT_EQ(first_seq + gaps.missing(), lost) << "the seq gaps name every lost frame";
+  EXPECT_GE(total(drops(d)), lost) << "every lost frame shows in a drop counter";
+  EXPECT_EQ(d.counters().ok, delivered);
+}
+
 TEST(ProtocolTest, SaturatingHelpersNeverWrap) {
   uint32_t c = 0xFFFFFFFEu;
   p::sat_inc(&c);
