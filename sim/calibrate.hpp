@@ -74,8 +74,9 @@ struct CalData {
   size_t excluded = 0;  // frames left out (vector set: firmware flags != 0)
 };
 
-// What an input gave: the carriers with at least one point, ascending, and the Z the firmware
-// should run with (z_um of the calibration file).
+// What an input gave: its carriers, ascending (a recorded CSV: those with at least one row; a
+// vector set: every carrier, with its excluded frames counted), and the Z the firmware should run
+// with (z_um of the calibration file).
 struct CalInput {
   std::string kind;  // "recorded-csv" or "vector-set"
   std::vector<CalData> carriers;

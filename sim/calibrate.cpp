@@ -1,0 +1,805 @@
+#include "sim/calibrate.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "dsp/estimator_ref.hpp"
+#include "sim/frames.hpp"
+#include "sim/vector_set.hpp"
+
+namespace hc::sim {
+
+namespace {
+
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+const char* const kAxisNames[2] = {"phi", "psi"};
+const char* const kCoeffNames[5] = {"a1", "a2", "a3", "a4", "b"};
+
+std::string num(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+std::string trim(const std::string& s) {
+  size_t a = 0, b = s.size();
+  while (a < b && (s[a] == ' ' || s[a] == '\t')) ++a;
+  while (b > a && (s[b - 1] == ' ' || s[b - 1] == '\t')) --b;
+  return s.substr(a, b - a);
+}
+
+std::vector<std::string> split_fields(const std::string& line) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  for (;;) {
+    const size_t p = line.find(',', start);
+    out.push_back(trim(line.substr(start, p == std::string::npos ? std::string::npos : p - start)));
+    if (p == std::string::npos) break;
+    start = p + 1;
+  }
+  return out;
+}
+
+// Whole-field decimal number (from_chars: locale-independent); nullopt if not a number.
+std::optional<double> parse_number(const std::string& f) {
+  if (f.empty()) return std::nullopt;
+  const char* b = f.data();
+  const char* e = b + f.size();
+  if (*b == '+') ++b;  // from_chars does not take a leading '+'
+  double v = 0;
+  const auto r = std::from_chars(b, e, v);
+  if (r.ec != std::errc() || r.ptr != e) return std::nullopt;
+  return v;
+}
+
+std::array<double, 10> flat(const Eq1Coeffs& c) {
+  return {c.phi.a1, c.phi.a2, c.phi.a3, c.phi.a4, c.phi.b,
+          c.psi.a1, c.psi.a2, c.psi.a3, c.psi.a4, c.psi.b};
+}
+
+std::array<int32_t, 10> flat_q24(const fw::CarrierCalibration& c) {
+  return {c.phi.a1, c.phi.a2, c.phi.a3, c.phi.a4, c.phi.b,
+          c.psi.a1, c.psi.a2, c.psi.a3, c.psi.a4, c.psi.b};
+}
+
+est::AxisCoeffsRef axis_from(const double* v) {
+  est::AxisCoeffsRef a;
+  a.a1 = v[0];
+  a.a2 = v[1];
+  a.a3 = v[2];
+  a.a4 = v[3];
+  a.b = v[4];
+  return a;
+}
+
+fw::AxisCoeffs axis_q24_from(const int32_t* v) {
+  fw::AxisCoeffs a = {v[0], v[1], v[2], v[3], v[4]};
+  return a;
+}
+
+// X^ - X and Y^ - Y of one point.
+void point_error(const Eq1Coeffs& c, const CalPoint& p, double* ex, double* ey) {
+  est::Ratios s;
+  s.s_phi = p.s_phi;
+  s.s_psi = p.s_psi;
+  *ex = -p.z_m * est::eq1(c.phi, s) - p.x_m;
+  *ey = -p.z_m * est::eq1(c.psi, s) - p.y_m;
+}
+
+// A configuration with only the given carriers' coefficients (the others zero), so that
+// fw::check_config judges exactly those with Z.
+fw::PipelineConfig config_for_check(int32_t z_um) {
+  fw::PipelineConfig c = fw::default_config();
+  const fw::AxisCoeffs zero = {0, 0, 0, 0, 0};
+  for (uint8_t k = 0; k < fw::kCarriers; ++k) c.cal[k].phi = c.cal[k].psi = zero;
+  c.z_um = z_um;
+  return c;
+}
+
+std::string config_refusal(uint8_t rc, uint8_t bad, int32_t z_um) {
+  switch (rc) {
+    case fw::kCheckBadHeight:
+      return "Z = " + std::to_string(z_um) + " um is not > 0";
+    case fw::kCheckOutputOverflow:
+      return "with Z = " + std::to_string(z_um) + " um, carrier " + std::to_string(bad) +
+             "'s coefficients could make |X| + |Y| exceed the firmware's int32 micrometres "
+             "(fw::check_config: the sum of |coefficients| times Z must stay below 2147 m)";
+    default:
+      return "fw::check_config refused the configuration (code " + std::to_string(rc) + ")";
+  }
+}
+
+}  // namespace
+
+// -------------------------------------------------------------------------------------------
+// Recorded CSV
+// -------------------------------------------------------------------------------------------
+
+CalInput parse_recorded_csv(const std::string& text, const std::string& origin,
+                            std::optional<double> z_m_default) {
+  if (z_m_default && !(std::isfinite(*z_m_default) && *z_m_default > 0)) {
+    throw CalibrationError("--z-m " + num(*z_m_default) +
+                           ": the LED height must be a finite number of metres > 0");
+  }
+  CalInput in;
+  in.kind = "recorded-csv";
+  std::vector<std::string> header;
+  std::map<std::string, size_t> col;
+  size_t c_sphi = 0, c_spsi = 0, c_x = 0, c_y = 0;
+  std::optional<size_t> c_t, c_z, c_carrier;
+  std::map<int, CalData> by_carrier;
+  std::map<int, double> last_t;
+  double z_sum = 0;
+  size_t lineno = 0, pos = 0;
+  while (pos < text.size()) {
+    size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) nl = text.size();
+    std::string line = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (lineno == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // UTF-8 BOM
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const std::string where = origin + ":" + std::to_string(lineno);
+    if (header.empty()) {
+      header = split_fields(t);
+      for (size_t i = 0; i < header.size(); ++i) {
+        std::string& h = header[i];
+        if (h.size() >= 2 && h.front() == '"' && h.back() == '"') h = h.substr(1, h.size() - 2);
+        if (h.empty())
+          throw CalibrationError(where + ": header field " + std::to_string(i + 1) +
+                                 " is empty: every column needs a name");
+        if (!col.emplace(h, i).second) {
+          throw CalibrationError(where + ": column '" + h + "' appears twice in the header");
+        }
+      }
+      std::string names;
+      for (const auto& h : header) names += (names.empty() ? "" : ", ") + h;
+      for (const char* req : {"s_phi", "s_psi", "x_m", "y_m"}) {
+        if (!col.count(req)) {
+          throw CalibrationError(where + ": missing column '" + std::string(req) +
+                                 "' (the header names: " + names +
+                                 "); required: s_phi, s_psi, x_m, y_m, optional: t_s, z_m, "
+                                 "carrier (docs/calibration.md)");
+        }
+      }
+      c_sphi = col["s_phi"];
+      c_spsi = col["s_psi"];
+      c_x = col["x_m"];
+      c_y = col["y_m"];
+      if (col.count("t_s")) c_t = col["t_s"];
+      if (col.count("z_m")) c_z = col["z_m"];
+      if (col.count("carrier")) c_carrier = col["carrier"];
+      if (!c_z && !z_m_default) {
+        throw CalibrationError(where +
+                               ": there is no z_m column, so the LED height must be "
+                               "given with --z-m METRES");
+      }
+      continue;
+    }
+    const std::vector<std::string> f = split_fields(t);
+    if (f.size() != header.size()) {
+      throw CalibrationError(where + ": " + std::to_string(f.size()) +
+                             " field(s), the header has " + std::to_string(header.size()) +
+                             ": every row needs every column");
+    }
+    auto value = [&](size_t c) {
+      const auto v = parse_number(f[c]);
+      const std::string at = where + ": column '" + header[c] + "': ";
+      if (!v) throw CalibrationError(at + "'" + f[c] + "' is not a number");
+      if (!std::isfinite(*v)) {
+        throw CalibrationError(at + "'" + f[c] +
+                               "' is not a finite number (NaN or infinity): remove the row "
+                               "(e.g. frames where the motion capture lost the marker)");
+      }
+      return *v;
+    };
+    CalPoint p;
+    p.s_phi = value(c_sphi);
+    p.s_psi = value(c_spsi);
+    for (size_t c : {c_sphi, c_spsi}) {
+      if (std::fabs(value(c)) > 1.0) {
+        throw CalibrationError(where + ": column '" + header[c] + "': " + f[c] +
+                               " is outside [-1, 1]: a difference over sum cannot be (is the "
+                               "column the ratio, not a raw Q2.29 integer?)");
+      }
+    }
+    p.x_m = value(c_x);
+    p.y_m = value(c_y);
+    if (c_z) {
+      p.z_m = value(*c_z);
+      if (!(p.z_m > 0)) {
+        throw CalibrationError(where + ": column 'z_m': " + f[*c_z] +
+                               " is not > 0: z_m is the LED height above the sensor in metres");
+      }
+    } else {
+      p.z_m = *z_m_default;
+    }
+    int carrier = 0;
+    if (c_carrier) {
+      const double k = value(*c_carrier);
+      if (!(k >= 0 && k < fw::kCarriers && k == std::floor(k))) {
+        throw CalibrationError(where + ": column 'carrier': " + f[*c_carrier] +
+                               " is not a carrier number (0 or 1)");
+      }
+      carrier = static_cast<int>(k);
+    }
+    if (c_t) {
+      const double ts = value(*c_t);
+      const auto it = last_t.find(carrier);
+      if (it != last_t.end() && ts < it->second) {
+        throw CalibrationError(where + ": column 't_s': " + f[*c_t] +
+                               " is earlier than the row before (" + num(it->second) +
+                               "): rows must be in time order (the held-out split takes "
+                               "contiguous blocks of time)");
+      }
+      last_t[carrier] = ts;
+    }
+    z_sum += p.z_m;
+    CalData& d = by_carrier[carrier];
+    d.carrier = carrier;
+    d.points.push_back(p);
+    ++in.rows;
+  }
+  if (header.empty()) {
+    throw CalibrationError(origin +
+                           ": no header line: the file needs a header naming the columns "
+                           "s_phi, s_psi, x_m, y_m (docs/calibration.md)");
+  }
+  for (auto& kv : by_carrier) in.carriers.push_back(std::move(kv.second));
+  const double z_m =
+      z_m_default ? *z_m_default : (in.rows ? z_sum / static_cast<double>(in.rows) : 0);
+  const double z_um = std::round(z_m * 1e6);
+  if (in.rows > 0 || z_m_default) {
+    if (!(z_um >= 1 && z_um <= 2147483647.0)) {
+      throw CalibrationError(origin + ": Z = " + num(z_m) +
+                             " m is outside the firmware's range (1 um .. 2147 m)");
+    }
+    in.z_um = static_cast<int32_t>(z_um);
+  }
+  return in;
+}
+
+// -------------------------------------------------------------------------------------------
+// Vector set
+// -------------------------------------------------------------------------------------------
+
+CalInput calibration_input_from_vector_set(const vec::VectorSet& set) {
+  const std::string where = set.dir();
+  if (!set.has("frames") || !set.manifest().contains("firmware")) {
+    throw CalibrationError(where +
+                           ": the set has no frames stream or no manifest \"firmware\" "
+                           "object (generated by an older build?): regenerate it with "
+                           "`hypercube gen`");
+  }
+  const FirmwareSetup fws =
+      firmware_setup_from_json(set.manifest()["firmware"], where + "/manifest.json firmware");
+  const vec::Table frames = set.load("frames");
+  const vec::Table truth = set.load("truth");
+  const size_t t_frame = truth.col("frame"), t_x = truth.col("x_um"), t_y = truth.col("y_um"),
+               t_h = truth.col("heading_urad");
+  std::map<int64_t, size_t> truth_row;
+  for (size_t r = 0; r < truth.rows(); ++r) truth_row[truth.at(r, t_frame)] = r;
+  const size_t f_frame = frames.col("frame");
+  CalInput in;
+  in.kind = "vector-set";
+  in.z_um = fws.config.z_um;
+  in.rows = frames.rows();
+  const double z_m = static_cast<double>(fws.config.z_um) * 1e-6;
+  for (int k = 0; k < static_cast<int>(fw::kCarriers); ++k) {
+    const size_t c_flags = frames.col("c" + std::to_string(k) + "_flags");
+    const size_t c_sphi = frames.col("c" + std::to_string(k) + "_s_phi_q29");
+    const size_t c_spsi = frames.col("c" + std::to_string(k) + "_s_psi_q29");
+    CalData d;
+    d.carrier = k;
+    for (size_t r = 0; r < frames.rows(); ++r) {
+      if (frames.at(r, c_flags) != 0) {
+        ++d.excluded;
+        continue;
+      }
+      const int64_t fr = frames.at(r, f_frame);
+      const auto it = truth_row.find(fr);
+      if (it == truth_row.end()) {
+        throw CalibrationError(where + "/truth.csv has no row for frame " + std::to_string(fr) +
+                               " of frames.csv: the set is inconsistent, regenerate it");
+      }
+      const size_t tr = it->second;
+      // World offset (sensor minus LED) into the sensor frame: the inverse of Eq. 19's rotation.
+      const double dx = static_cast<double>(truth.at(tr, t_x) - fws.led_xy_um[k][0]) * 1e-6;
+      const double dy = static_cast<double>(truth.at(tr, t_y) - fws.led_xy_um[k][1]) * 1e-6;
+      const double h = static_cast<double>(truth.at(tr, t_h)) * 1e-6;
+      CalPoint p;
+      p.s_phi = static_cast<double>(frames.at(r, c_sphi)) / static_cast<double>(fw::kRatioOne);
+      p.s_psi = static_cast<double>(frames.at(r, c_spsi)) / static_cast<double>(fw::kRatioOne);
+      p.x_m = std::cos(h) * dx + std::sin(h) * dy;
+      p.y_m = -std::sin(h) * dx + std::cos(h) * dy;
+      p.z_m = z_m;
+      d.points.push_back(p);
+    }
+    in.carriers.push_back(std::move(d));
+  }
+  return in;
+}
+
+// -------------------------------------------------------------------------------------------
+// Split and statistics
+// -------------------------------------------------------------------------------------------
+
+CalSplit holdout_split(size_t n, double fraction, size_t block_points) {
+  if (!(fraction >= 0 && fraction < 1)) {
+    throw CalibrationError("held-out fraction " + num(fraction) + " is outside [0, 1)");
+  }
+  if (block_points == 0) throw CalibrationError("held-out block size must be >= 1 point");
+  CalSplit s;
+  for (size_t i = 0; i < n; ++i) {
+    const double j = static_cast<double>(i / block_points);
+    const bool held = std::floor((j + 1) * fraction) > std::floor(j * fraction);
+    (held ? s.held_out : s.train).push_back(i);
+  }
+  return s;
+}
+
+ErrorStats error_stats(const Eq1Coeffs& c, const std::vector<CalPoint>& pts,
+                       const std::vector<size_t>& idx) {
+  ErrorStats s;
+  s.points = idx.size();
+  if (idx.empty()) {
+    s.mean_m = s.sigma_x_m = s.sigma_y_m = s.rms_m = s.max_m = s.bias_x_m = s.bias_y_m = kNaN;
+    return s;
+  }
+  double se = 0, se2 = 0, sx = 0, sy = 0, mx = 0;
+  std::vector<double> exs, eys;
+  exs.reserve(idx.size());
+  eys.reserve(idx.size());
+  for (size_t i : idx) {
+    double ex = 0, ey = 0;
+    point_error(c, pts[i], &ex, &ey);
+    const double e = std::hypot(ex, ey);
+    se += e;
+    se2 += e * e;
+    sx += ex;
+    sy += ey;
+    mx = std::max(mx, e);
+    exs.push_back(ex);
+    eys.push_back(ey);
+  }
+  const double n = static_cast<double>(idx.size());
+  s.mean_m = se / n;
+  s.rms_m = std::sqrt(se2 / n);
+  s.max_m = mx;
+  s.bias_x_m = sx / n;
+  s.bias_y_m = sy / n;
+  if (idx.size() < 2) {
+    s.sigma_x_m = s.sigma_y_m = kNaN;
+  } else {
+    double vx = 0, vy = 0;  // two-pass variance: no cancellation
+    for (size_t k = 0; k < exs.size(); ++k) {
+      vx += (exs[k] - s.bias_x_m) * (exs[k] - s.bias_x_m);
+      vy += (eys[k] - s.bias_y_m) * (eys[k] - s.bias_y_m);
+    }
+    s.sigma_x_m = std::sqrt(vx / (n - 1));
+    s.sigma_y_m = std::sqrt(vy / (n - 1));
+  }
+  return s;
+}
+
+double mean_euclidean_error(const Eq1Coeffs& c, const std::vector<CalPoint>& pts,
+                            const std::vector<size_t>& idx) {
+  double se = 0;
+  for (size_t i : idx) {
+    double ex = 0, ey = 0;
+    point_error(c, pts[i], &ex, &ey);
+    se += std::hypot(ex, ey);
+  }
+  return idx.empty() ? kNaN : se / static_cast<double>(idx.size());
+}
+
+// -------------------------------------------------------------------------------------------
+// The fit
+// -------------------------------------------------------------------------------------------
+
+FitResult fit_mean_euclidean(const std::vector<CalPoint>& pts, const std::vector<size_t>& idx,
+                             const FitOptions& o) {
+  if (idx.size() < kMinCalibrationPoints) {
+    throw CalibrationFitError(
+        "only " + std::to_string(idx.size()) + " usable point(s) to fit: Eq. 1 needs at least " +
+        std::to_string(kMinCalibrationPoints) + " (better hundreds spread over the working area)");
+  }
+  if (!(o.eps_m > 0) || !(o.rel_tol >= 0) || o.max_iterations < 0) {
+    throw CalibrationError("fit options: eps_m must be > 0, rel_tol >= 0, max_iterations >= 0");
+  }
+  std::vector<Eq1Sample> samples;
+  samples.reserve(idx.size());
+  for (size_t i : idx) {
+    const CalPoint& p = pts[i];
+    Eq1Sample s;
+    s.s_phi = p.s_phi;
+    s.s_psi = p.s_psi;
+    s.r_phi = -p.x_m / p.z_m;
+    s.r_psi = -p.y_m / p.z_m;
+    samples.push_back(s);
+  }
+  FitResult r;
+  try {
+    r.least_squares = eq1_least_squares(samples);
+  } catch (const Eq1FitError& e) {
+    throw CalibrationFitError(e.what());
+  }
+  r.coeffs = r.least_squares;
+  r.initial_mean_m = r.mean_m = mean_euclidean_error(r.coeffs, pts, idx);
+
+  // Position-space rows: X^ - X = Z f.c_phi + X, so row i of the weighted problem is
+  // sqrt(w_i) Z_i f_i with right-hand side -sqrt(w_i) (X_i, Y_i); one QR serves both axes.
+  const Eigen::Index n = static_cast<Eigen::Index>(idx.size());
+  Eigen::MatrixXd a(n, 5), rhs(n, 2);
+  Eq1Coeffs cur = r.coeffs;
+  double j_prev = r.mean_m;
+  for (int it = 1; it <= o.max_iterations; ++it) {
+    if (j_prev == 0) {
+      r.converged = true;
+      break;
+    }
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const CalPoint& p = pts[idx[static_cast<size_t>(k)]];
+      double ex = 0, ey = 0;
+      point_error(cur, p, &ex, &ey);
+      const double sw = 1.0 / std::sqrt(std::max(std::hypot(ex, ey), o.eps_m));
+      const auto f = eq1_features(p.s_phi, p.s_psi);
+      for (Eigen::Index c = 0; c < 5; ++c) a(k, c) = sw * p.z_m * f[static_cast<size_t>(c)];
+      rhs(k, 0) = -sw * p.x_m;
+      rhs(k, 1) = -sw * p.y_m;
+    }
+    const Eigen::MatrixXd sol = a.colPivHouseholderQr().solve(rhs);
+    const double phi[5] = {sol(0, 0), sol(1, 0), sol(2, 0), sol(3, 0), sol(4, 0)};
+    const double psi[5] = {sol(0, 1), sol(1, 1), sol(2, 1), sol(3, 1), sol(4, 1)};
+    cur.phi = axis_from(phi);
+    cur.psi = axis_from(psi);
+    const double j = mean_euclidean_error(cur, pts, idx);
+    r.iterations = it;
+    if (!std::isfinite(j)) break;  // cannot happen with rank 5 and finite data; keep the best
+    if (j < r.mean_m) {
+      r.mean_m = j;
+      r.coeffs = cur;
+    }
+    if (o.progress) o.progress(it, j);
+    // J itself may rise by at most eps/2 per point (the step minimises the smoothed J), which
+    // ends the loop as well.
+    if (j_prev - j < o.rel_tol * j_prev) {
+      r.converged = true;
+      break;
+    }
+    j_prev = j;
+  }
+  return r;
+}
+
+fw::CarrierCalibration coeffs_to_q24(const Eq1Coeffs& c, int carrier) {
+  const auto v = flat(c);
+  int64_t raw[10];
+  for (size_t i = 0; i < 10; ++i) raw[i] = est::coeff_raw_q24(v[i]);
+  uint8_t bad = 0;
+  if (fw::check_coefficients(raw, fw::kCoeffsPerCarrier, &bad) != fw::kCheckOk) {
+    throw CalibrationFitError("carrier " + std::to_string(carrier) + " " + kAxisNames[bad / 5] +
+                              " " + kCoeffNames[bad % 5] + " = " + num(v[bad]) +
+                              " does not fit the firmware's Q7.24 range [-128, 128): are x_m, y_m "
+                              "in metres and s_phi, s_psi ratios in [-1, 1]?");
+  }
+  int32_t q[10];
+  for (size_t i = 0; i < 10; ++i) q[i] = static_cast<int32_t>(raw[i]);
+  fw::CarrierCalibration out;
+  out.phi = axis_q24_from(q);
+  out.psi = axis_q24_from(q + 5);
+  return out;
+}
+
+CarrierCalibrationFit calibrate_carrier(const CalData& d, int32_t z_um, double holdout_fraction,
+                                        size_t block_points, const FitOptions& o) {
+  if (d.carrier < 0 || d.carrier >= fw::kCarriers) {
+    throw CalibrationError("carrier " + std::to_string(d.carrier) + " does not exist (0 or 1)");
+  }
+  const CalSplit split = holdout_split(d.points.size(), holdout_fraction, block_points);
+  CarrierCalibrationFit out;
+  out.carrier = d.carrier;
+  out.excluded = d.excluded;
+  FitResult fit;
+  try {
+    fit = fit_mean_euclidean(d.points, split.train, o);
+  } catch (const CalibrationFitError& e) {
+    throw CalibrationFitError("carrier " + std::to_string(d.carrier) + " (" +
+                              std::to_string(d.points.size()) + " points, " +
+                              std::to_string(split.train.size()) + " for training): " + e.what());
+  }
+  out.coeffs = fit.coeffs;
+  out.iterations = fit.iterations;
+  out.converged = fit.converged;
+  out.train = error_stats(fit.coeffs, d.points, split.train);
+  out.held_out = error_stats(fit.coeffs, d.points, split.held_out);
+  out.ls_train = error_stats(fit.least_squares, d.points, split.train);
+  out.ls_held_out = error_stats(fit.least_squares, d.points, split.held_out);
+  out.q24 = coeffs_to_q24(fit.coeffs, d.carrier);
+  fw::PipelineConfig cfg = config_for_check(z_um);
+  cfg.cal[d.carrier] = out.q24;
+  uint8_t bad = 0;
+  const uint8_t rc = fw::check_config(cfg, &bad);
+  if (rc != fw::kCheckOk) {
+    throw CalibrationFitError(
+        "carrier " + std::to_string(d.carrier) +
+        ": the firmware would refuse this calibration: " + config_refusal(rc, bad, z_um));
+  }
+  return out;
+}
+
+// -------------------------------------------------------------------------------------------
+// Calibration file
+// -------------------------------------------------------------------------------------------
+
+namespace {
+
+nlohmann::json number_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+nlohmann::json stats_json(const ErrorStats& s) {
+  return {{"points", s.points},
+          {"mean_m", number_or_null(s.mean_m)},
+          {"sigma_x_m", number_or_null(s.sigma_x_m)},
+          {"sigma_y_m", number_or_null(s.sigma_y_m)},
+          {"rms_m", number_or_null(s.rms_m)},
+          {"max_m", number_or_null(s.max_m)},
+          {"bias_x_m", number_or_null(s.bias_x_m)},
+          {"bias_y_m", number_or_null(s.bias_y_m)}};
+}
+
+nlohmann::json axis_json(const est::AxisCoeffsRef& a) {
+  return {{"a1", a.a1}, {"a2", a.a2}, {"a3", a.a3}, {"a4", a.a4}, {"b", a.b}};
+}
+
+// Field access with messages naming the JSON path.
+const nlohmann::json& field(const nlohmann::json& j, const std::string& key,
+                            const std::string& path) {
+  if (!j.is_object()) throw CalibrationError(path + " must be a JSON object");
+  const auto it = j.find(key);
+  if (it == j.end()) {
+    throw CalibrationError("missing field " + path + "." + key +
+                           " (docs/calibration.md lists the format)");
+  }
+  return *it;
+}
+
+int64_t get_int(const nlohmann::json& j, const std::string& path) {
+  if (!j.is_number_integer()) throw CalibrationError(path + " must be an integer, not " + j.dump());
+  return j.get<int64_t>();
+}
+
+double get_double(const nlohmann::json& j, const std::string& path, bool null_is_nan = false) {
+  if (null_is_nan && j.is_null()) return kNaN;
+  if (!j.is_number()) throw CalibrationError(path + " must be a number, not " + j.dump());
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) throw CalibrationError(path + " is not finite");
+  return v;
+}
+
+ErrorStats stats_from(const nlohmann::json& j, const std::string& path) {
+  ErrorStats s;
+  const int64_t n = get_int(field(j, "points", path), path + ".points");
+  if (n < 0) throw CalibrationError(path + ".points must be >= 0");
+  s.points = static_cast<size_t>(n);
+  s.mean_m = get_double(field(j, "mean_m", path), path + ".mean_m", true);
+  s.sigma_x_m = get_double(field(j, "sigma_x_m", path), path + ".sigma_x_m", true);
+  s.sigma_y_m = get_double(field(j, "sigma_y_m", path), path + ".sigma_y_m", true);
+  s.rms_m = get_double(field(j, "rms_m", path), path + ".rms_m", true);
+  s.max_m = get_double(field(j, "max_m", path), path + ".max_m", true);
+  s.bias_x_m = get_double(field(j, "bias_x_m", path), path + ".bias_x_m", true);
+  s.bias_y_m = get_double(field(j, "bias_y_m", path), path + ".bias_y_m", true);
+  return s;
+}
+
+}  // namespace
+
+nlohmann::json calibration_to_json(const CalibrationFile& f) {
+  nlohmann::json carriers = nlohmann::json::array();
+  for (const CarrierCalibrationFit& c : f.carriers) {
+    const auto q = flat_q24(c.q24);
+    nlohmann::json fit = {
+        {"method", c.method},
+        {"iterations", c.iterations},
+        {"converged", c.converged},
+        {"excluded_frames", c.excluded},
+        {"train", stats_json(c.train)},
+        {"held_out", stats_json(c.held_out)},
+        {"least_squares",
+         {{"train", stats_json(c.ls_train)}, {"held_out", stats_json(c.ls_held_out)}}}};
+    carriers.push_back(
+        {{"carrier", c.carrier},
+         {"phi", axis_json(c.coeffs.phi)},
+         {"psi", axis_json(c.coeffs.psi)},
+         {"q24",
+          {{"phi", {q[0], q[1], q[2], q[3], q[4]}}, {"psi", {q[5], q[6], q[7], q[8], q[9]}}}},
+         {"fit", fit}});
+  }
+  return {{"format", kCalibrationFormat},
+          {"format_version", f.format_version},
+          {"source", f.source},
+          {"z_um", f.z_um},
+          {"carriers", carriers}};
+}
+
+CalibrationFile calibration_from_json(const nlohmann::json& j, const std::string& where) {
+  try {
+    if (!j.is_object()) throw CalibrationError("the file must hold a JSON object");
+    const nlohmann::json& fmt = field(j, "format", "");
+    if (!fmt.is_string() || fmt.get<std::string>() != kCalibrationFormat) {
+      throw CalibrationError("\"format\" is " + fmt.dump() + ", not \"" + kCalibrationFormat +
+                             "\": this is not a HyperCube calibration file");
+    }
+    CalibrationFile f;
+    const int64_t v = get_int(field(j, "format_version", ""), "format_version");
+    if (v != kCalibrationFormatVersion) {
+      throw CalibrationError("format_version " + std::to_string(v) +
+                             " is not supported (this build reads " +
+                             std::to_string(kCalibrationFormatVersion) +
+                             "): recalibrate with this build's `hypercube calibrate`, or use the "
+                             "build that wrote it");
+    }
+    f.format_version = static_cast<int>(v);
+    if (j.contains("source")) f.source = j["source"];
+    const int64_t z = get_int(field(j, "z_um", ""), "z_um");
+    if (z <= 0 || z > fx::kInt32Max) {
+      throw CalibrationError("z_um = " + std::to_string(z) + " is outside 1 .. 2147483647 um");
+    }
+    f.z_um = static_cast<int32_t>(z);
+    const nlohmann::json& cs = field(j, "carriers", "");
+    if (!cs.is_array() || cs.empty()) {
+      throw CalibrationError("carriers must be a non-empty array");
+    }
+    fw::PipelineConfig cfg = config_for_check(f.z_um);
+    for (size_t i = 0; i < cs.size(); ++i) {
+      const std::string p = "carriers[" + std::to_string(i) + "]";
+      const nlohmann::json& c = cs[i];
+      CarrierCalibrationFit out;
+      const int64_t k = get_int(field(c, "carrier", p), p + ".carrier");
+      if (k < 0 || k >= fw::kCarriers) {
+        throw CalibrationError(p + ".carrier = " + std::to_string(k) + " is not 0 or 1");
+      }
+      out.carrier = static_cast<int>(k);
+      for (const auto& prev : f.carriers) {
+        if (prev.carrier == out.carrier) {
+          throw CalibrationError(p + ": carrier " + std::to_string(k) + " appears twice");
+        }
+      }
+      double d[10];
+      int32_t q[10];
+      const nlohmann::json& q24 = field(c, "q24", p);
+      for (int a = 0; a < 2; ++a) {
+        const std::string ap = p + "." + kAxisNames[a];
+        const nlohmann::json& axis = field(c, kAxisNames[a], p);
+        const nlohmann::json& qa = field(q24, kAxisNames[a], p + ".q24");
+        const std::string qp = p + ".q24." + kAxisNames[a];
+        if (!qa.is_array() || qa.size() != 5) {
+          throw CalibrationError(qp + " must be an array of 5 integers (a1, a2, a3, a4, b)");
+        }
+        for (int m = 0; m < 5; ++m) {
+          const int idx = 5 * a + m;
+          d[idx] = get_double(field(axis, kCoeffNames[m], ap), ap + "." + kCoeffNames[m]);
+          const std::string qm = qp + "[" + std::to_string(m) + "]";
+          const int64_t qv = get_int(qa[static_cast<size_t>(m)], qm);
+          int32_t q32 = 0;
+          if (fw::coeff_from_raw_q24(qv, &q32) != fw::kCheckOk) {
+            throw CalibrationError(qm + " = " + std::to_string(qv) +
+                                   " overflows the firmware's Q7.24 (int32) coefficients");
+          }
+          const int64_t expect = est::coeff_raw_q24(d[idx]);
+          if (fw::coeff_from_raw_q24(expect, &q32) != fw::kCheckOk) {
+            throw CalibrationError(ap + "." + kCoeffNames[m] + " = " + num(d[idx]) +
+                                   " overflows the firmware's Q7.24 range [-128, 128)");
+          }
+          if (expect != qv) {
+            throw CalibrationError(qm + " = " + std::to_string(qv) + " but round(" + ap + "." +
+                                   kCoeffNames[m] + " 2^24) = " + std::to_string(expect) +
+                                   ": the doubles and the fixed-point coefficients disagree "
+                                   "(edited by hand?); recalibrate or correct one of them");
+          }
+          q[idx] = static_cast<int32_t>(qv);
+        }
+      }
+      out.coeffs.phi = axis_from(d);
+      out.coeffs.psi = axis_from(d + 5);
+      out.q24.phi = axis_q24_from(q);
+      out.q24.psi = axis_q24_from(q + 5);
+      if (c.contains("fit")) {
+        const nlohmann::json& fit = c["fit"];
+        const std::string fp = p + ".fit";
+        const nlohmann::json& m = field(fit, "method", fp);
+        if (!m.is_string()) throw CalibrationError(fp + ".method must be a string");
+        out.method = m.get<std::string>();
+        out.iterations =
+            static_cast<int>(get_int(field(fit, "iterations", fp), fp + ".iterations"));
+        if (fit.contains("converged")) {
+          if (!fit["converged"].is_boolean()) {
+            throw CalibrationError(fp + ".converged must be true or false");
+          }
+          out.converged = fit["converged"].get<bool>();
+        }
+        if (fit.contains("excluded_frames")) {
+          const int64_t e = get_int(fit["excluded_frames"], fp + ".excluded_frames");
+          if (e < 0) throw CalibrationError(fp + ".excluded_frames must be >= 0");
+          out.excluded = static_cast<size_t>(e);
+        }
+        out.train = stats_from(field(fit, "train", fp), fp + ".train");
+        out.held_out = stats_from(field(fit, "held_out", fp), fp + ".held_out");
+        if (fit.contains("least_squares")) {
+          const nlohmann::json& ls = fit["least_squares"];
+          out.ls_train =
+              stats_from(field(ls, "train", fp + ".least_squares"), fp + ".least_squares.train");
+          out.ls_held_out = stats_from(field(ls, "held_out", fp + ".least_squares"),
+                                       fp + ".least_squares.held_out");
+        }
+      } else {
+        out.method = "";
+      }
+      cfg.cal[out.carrier] = out.q24;
+      f.carriers.push_back(out);
+    }
+    std::sort(f.carriers.begin(), f.carriers.end(),
+              [](const CarrierCalibrationFit& a, const CarrierCalibrationFit& b) {
+                return a.carrier < b.carrier;
+              });
+    uint8_t bad = 0;
+    const uint8_t rc = fw::check_config(cfg, &bad);
+    if (rc != fw::kCheckOk) {
+      throw CalibrationError("the firmware would refuse this calibration: " +
+                             config_refusal(rc, bad, f.z_um));
+    }
+    return f;
+  } catch (const CalibrationError& e) {
+    throw CalibrationError(where + ": " + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    throw CalibrationError(where + ": " + e.what());
+  }
+}
+
+CalibrationFile load_calibration_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw CalibrationError(path +
+                           ": cannot open the calibration file (does it exist? "
+                           "`hypercube calibrate` writes one)");
+  }
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (in.bad()) throw CalibrationError(path + ": read error");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(s.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    throw CalibrationError(path + ": not a JSON calibration file (" + e.what() + ")");
+  }
+  return calibration_from_json(j, path);
+}
+
+void apply_calibration(const CalibrationFile& f, fw::PipelineConfig& cfg) {
+  fw::PipelineConfig c = cfg;
+  for (const CarrierCalibrationFit& k : f.carriers) {
+    if (k.carrier < 0 || k.carrier >= fw::kCarriers) {
+      throw CalibrationError("calibration: carrier " + std::to_string(k.carrier) +
+                             " does not exist (0 or 1)");
+    }
+    c.cal[k.carrier] = k.q24;
+  }
+  uint8_t bad = 0;
+  const uint8_t rc = fw::check_config(c, &bad);
+  if (rc != fw::kCheckOk) {
+    throw CalibrationError("calibration: " + config_refusal(rc, bad, c.z_um));
+  }
+  cfg = c;
+}
+
+}  // namespace hc::sim
