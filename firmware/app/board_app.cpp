@@ -13,8 +13,8 @@ BoardApp::BoardApp(const Hal& hal, ConfigStore* store)
       tx_seq_(0),
       mode_(proto::kModeIdle),
       eeprom_status_(proto::kEepromBlank),
+      on_defaults_(true),
       waiting_prefill_(false),
-      tx_drop_pending_(false),
       tx_drops_seen_(0),
       heading_host_(0),
       frames_sent_(0),
@@ -26,6 +26,7 @@ BoardApp::BoardApp(const Hal& hal, ConfigStore* store)
 
 void BoardApp::begin() {
   eeprom_status_ = store_->load(&cfg_);
+  on_defaults_ = eeprom_status_ != proto::kEepromOk;
   set_mode(cfg_.boot_mode, true);
 }
 
@@ -174,7 +175,10 @@ void BoardApp::handle() {
       if (!proto::parse_set_config(p, n, &c)) break;  // the decoder checked the length
       uint8_t bad = 0;
       const uint8_t r = proto::check_device_config(c, &bad);
-      if (r == kCheckOk) cfg_ = c;
+      if (r == kCheckOk) {
+        cfg_ = c;
+        on_defaults_ = false;  // the host's configuration, whatever the EEPROM held
+      }
       send_config(r, bad);
       break;
     }
@@ -307,7 +311,7 @@ void BoardApp::send_frame(const FrameInputs& in, uint32_t heading, uint8_t extra
   m.mode = mode_;
   m.frame_flags = extra_flags;
   if (in.gap_before) m.frame_flags |= proto::kFrameBlockGap;
-  if (eeprom_status_ != proto::kEepromOk) m.frame_flags |= proto::kFrameDefaults;
+  if (on_defaults_) m.frame_flags |= proto::kFrameDefaults;
   const uint16_t drops = hal_.tx_drops();
   if (drops != tx_drops_seen_) {
     m.frame_flags |= proto::kFrameTxDrop;

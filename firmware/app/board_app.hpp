@@ -90,8 +90,10 @@ class BoardApp {
   uint16_t tx_seq_;
   uint8_t mode_;
   uint8_t eeprom_status_;
+  // The configuration in use is the built-in default (no valid EEPROM image and no SET_CONFIG
+  // since): FRAME's kFrameDefaults. HELLO/STATUS report the EEPROM's own status regardless.
+  bool on_defaults_;
   bool waiting_prefill_;
-  bool tx_drop_pending_;
   uint16_t tx_drops_seen_;
   uint32_t heading_host_;  // last SAMPLES / HEADING heading (kHeadingFromHost)
   uint32_t frames_sent_;
@@ -99,8 +101,7 @@ class BoardApp {
   uint32_t max_cycles_;
   uint32_t fifo_underruns_;
   uint32_t fifo_overflows_;
-  uint32_t rx_ok_seen_;  // to notice frames the decoder rejected (NAK with their type)
-  uint32_t rx_rejected_seen_;
+  uint32_t rx_rejected_seen_;  // unknown-type + bad-length drops already answered by NAK
 };
 
 }  // namespace fw

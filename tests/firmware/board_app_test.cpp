@@ -238,6 +238,14 @@ TEST_F(BoardAppTest, SavedConfigSurvivesARestartAndCorruptionFallsBackToDefaults
   p::FrameMsg fm;
   ASSERT_TRUE(p::parse_frame(f.payload.data(), uint16_t(f.payload.size()), &fm));
   EXPECT_EQ(fm.frame_flags & p::kFrameDefaults, p::kFrameDefaults);
+  // A configuration uploaded by the host replaces the defaults (EEPROM status unchanged).
+  send(p::encode_set_config, p::default_device_config());
+  one_reply(p::msg::kConfig);
+  send(p::encode_samples, block(1, 100));
+  const Msg f2 = one_reply(p::msg::kFrame);
+  ASSERT_TRUE(p::parse_frame(f2.payload.data(), uint16_t(f2.payload.size()), &fm));
+  EXPECT_EQ(fm.frame_flags & p::kFrameDefaults, 0);
+  EXPECT_EQ(app_->eeprom_status(), p::kEepromBadCrc);
 }
 
 TEST_F(BoardAppTest, LockstepAnswersEachBlockWithTheFrameOfProcessFrame) {

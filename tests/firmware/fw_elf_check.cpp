@@ -193,9 +193,8 @@ int main(int argc, char** argv) {
                           on_xoff, nullptr);
   avr_irq_t* in = avr_io_getirq(g_avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
   for (int ch = 0; ch < 6; ++ch)
-    avr_raise_irq(
-        avr_io_getirq(g_avr, AVR_IOCTL_ADC_GETIRQ, static_cast<uint32_t>(ADC_IRQ_ADC0 + ch)),
-        static_cast<uint32_t>(1000 + 500 * ch));
+    avr_raise_irq(avr_io_getirq(g_avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + ch),
+                  static_cast<uint32_t>(1000 + 500 * ch));
   run(in, 16000 * 20);
 
   // Handshake.
@@ -389,6 +388,11 @@ int main(int argc, char** argv) {
   if (ee.ee) ee.ee[40] = static_cast<uint8_t>(ee.ee[40] ^ 0x01);  // one bit of slot 0's image
   after_reset(p::kEepromBadCrc, p::default_device_config().pipeline.z_um,
               "a corrupted image gives the defaults and says bad CRC");
+
+  // The watchdog runs: WDTCSR (0x60) has WDE and the 250 ms prescaler (WDP2).
+  const uint8_t wdtcsr = g_avr->data[0x60];
+  std::printf("watchdog: WDTCSR 0x%02x\n", wdtcsr);
+  check((wdtcsr & 0x08u) != 0 && (wdtcsr & 0x27u) == 0x04u, "watchdog enabled at 250 ms");
 
   // RAMEND = 0x21FF: the stack grows down from it.
   std::printf("stack: deepest %u bytes below RAMEND over the whole run\n", 0x21FFu - g_min_sp);
