@@ -31,6 +31,16 @@ else()
                     RESULT_VARIABLE git_rc ERROR_QUIET)
     if(git_rc EQUAL 0)
       set(build_id ${git_hash})
+      # Re-configure (new id) when a commit moves HEAD or the index changes.
+      execute_process(COMMAND ${GIT_EXECUTABLE} -C ${HC_REPO_ROOT} rev-parse --absolute-git-dir
+                      OUTPUT_VARIABLE git_dir OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+      execute_process(COMMAND ${GIT_EXECUTABLE} -C ${HC_REPO_ROOT} symbolic-ref -q HEAD
+                      OUTPUT_VARIABLE git_ref OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+      foreach(f ${git_dir}/HEAD ${git_dir}/index ${git_dir}/${git_ref})
+        if(EXISTS ${f} AND NOT IS_DIRECTORY ${f})
+          set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${f})
+        endif()
+      endforeach()
       execute_process(COMMAND ${GIT_EXECUTABLE} -C ${HC_REPO_ROOT} status --porcelain
                               --untracked-files=no -- firmware
                       OUTPUT_VARIABLE git_dirty OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
