@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "firmware/core/protocol.hpp"
 #include "hil/pty_transport.hpp"
 #include "hil/vboard.hpp"
 
@@ -90,17 +91,35 @@ TEST(VBoardHil, AvrdudeFlashesTheVirtualBoardThroughTheBootloader) {
 #endif
 
 #ifdef HC_FIRMWARE_ELF
-TEST(VBoardHil, ProjectFirmwareBootsAndTalksOnItsUart) {
+TEST(VBoardHil, ProjectFirmwareBootsAndAnswersHelloOnItsUart) {
   VBoardConfig c;
   c.elf = HC_FIRMWARE_ELF;
   c.wait_for_client = true;
   VBoard board(c);
   board.start();
   PtyTransport t(board.pty_path());
-  ASSERT_TRUE(board.wait_for_cycle(16000000, 20000ms));  // 1 s of emulated time
+  uint8_t wire[proto::kMaxWireFrame];
+  const proto::HelloReq hello{proto::kProtocolVersion, 0xC0FFEE42u};
+  const uint16_t n = proto::encode_hello(hello, 0, wire, sizeof wire);
+  ASSERT_GT(n, 0);
+  t.write(wire, n);
+  proto::Decoder dec(proto::kSideHost);
+  proto::HelloResp resp{};
+  bool got = false;
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (!got && std::chrono::steady_clock::now() < deadline) {
+    uint8_t buf[256];
+    const size_t k = t.read(buf, sizeof buf, 100ms);
+    for (size_t i = 0; i < k && !got; ++i)
+      if (dec.push(buf[i]) && dec.type() == proto::msg::kHelloResp)
+        got = proto::parse_hello_resp(dec.payload(), dec.payload_len(), &resp);
+  }
+  ASSERT_TRUE(got) << "no HELLO_RESP within 10 s; " << board.stats().bytes_from_board
+                   << " bytes from the board; " << board.failure();
+  EXPECT_EQ(resp.nonce, 0xC0FFEE42u);
+  EXPECT_EQ(resp.protocol_version, proto::kProtocolVersion);
+  EXPECT_EQ(board.uart_baud(), proto::kBaudRate);  // U2X0, UBRR0 = 3: exactly 500000
   EXPECT_EQ(board.failure(), "");
-  EXPECT_TRUE(board.running());
-  EXPECT_NE(board.uart_baud(), 0u) << "the firmware never configured UART0";
 }
 #endif
 
