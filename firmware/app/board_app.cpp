@@ -16,6 +16,7 @@ BoardApp::BoardApp(const Hal& hal, ConfigStore* store)
       on_defaults_(true),
       waiting_prefill_(false),
       tx_drops_seen_(0),
+      last_block_us_(0),
       heading_host_(0),
       frames_sent_(0),
       blocks_received_(0),
@@ -269,6 +270,7 @@ void BoardApp::on_samples() {
   b->lock_bits = h.lock_bits;
   b->gap_before = gap;
   fifo_.commit();
+  last_block_us_ = hal_.micros();
   if (waiting_prefill_ && fifo_.level() >= kRealtimePrefill) {
     waiting_prefill_ = false;
     hal_.schedule_start(SlotEngine::kSourceFifo, cfg_, &fifo_);
@@ -276,6 +278,11 @@ void BoardApp::on_samples() {
 }
 
 void BoardApp::poll() {
+  if (waiting_prefill_ && fifo_.level() > 0 &&
+      hal_.micros() - last_block_us_ >= kRealtimePrefillTimeoutUs) {
+    waiting_prefill_ = false;
+    hal_.schedule_start(SlotEngine::kSourceFifo, cfg_, &fifo_);
+  }
   FrameInputs in;
   if (!hal_.take_frame(&in)) return;
   uint8_t flags = 0;

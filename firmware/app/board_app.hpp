@@ -10,7 +10,8 @@
 //    processed by the main loop and sent as FRAME (board's 100 Hz).
 //  * HIL real-time: the same timer and slot code, each conversion slot taking its code from the
 //    FIFO of SAMPLES blocks instead of the ADC. The schedule starts once kRealtimePrefill blocks
-//    are queued (so the host's first blocks do not race the first slot); a frame that begins
+//    are queued (so the host's first blocks do not race the first slot), or when fewer are
+//    queued and no block came for kRealtimePrefillTimeoutUs (a short run); a frame that begins
 //    with the FIFO empty is sent with kFrameUnderrun and counted, never hidden.
 //  * HIL lockstep: each SAMPLES block is processed at once and answered with its FRAME.
 // SET_CONFIG and SAVE_CONFIG are refused (NAK kNakWrongMode) while the slot timer runs (live,
@@ -29,6 +30,8 @@ namespace hc {
 namespace fw {
 
 static const uint8_t kRealtimePrefill = 4;  // blocks queued before the real-time schedule starts
+// ... or fewer, once no block has come for this long (a run shorter than the prefill).
+static const uint32_t kRealtimePrefillTimeoutUs = 20000;
 
 struct Hal {
   // Queue a whole wire frame for transmission; false if it did not fit (dropped, not blocking).
@@ -95,7 +98,8 @@ class BoardApp {
   bool on_defaults_;
   bool waiting_prefill_;
   uint16_t tx_drops_seen_;
-  uint32_t heading_host_;  // last SAMPLES / HEADING heading (kHeadingFromHost)
+  uint32_t last_block_us_;  // arrival of the last SAMPLES block (real-time prefill timeout)
+  uint32_t heading_host_;   // last SAMPLES / HEADING heading (kHeadingFromHost)
   uint32_t frames_sent_;
   uint32_t blocks_received_;
   uint32_t max_cycles_;

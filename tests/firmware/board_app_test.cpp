@@ -324,6 +324,30 @@ TEST_F(BoardAppTest, RealtimeStartsAfterPrefillRunsOnTheSlotClockAndFlagsUnderru
   EXPECT_EQ(frames[4].frame_index, 4u);
 }
 
+TEST_F(BoardAppTest, RealtimeRunShorterThanThePrefillStartsAfterTheTimeout) {
+  boot();
+  set_mode(p::kModeHilRealtime);
+  send(p::encode_samples, block(0, 5));
+  send(p::encode_samples, block(1, 6));
+  g_us += fw::kRealtimePrefillTimeoutUs - 1;
+  app_->poll();
+  EXPECT_FALSE(g_running);
+  g_us += 1;
+  app_->poll();
+  ASSERT_TRUE(g_running);
+  run_frame_slots();
+  run_frame_slots();
+  app_->poll();
+  run_frame_slots();
+  app_->poll();
+  std::vector<Msg> r = replies();
+  ASSERT_EQ(r.size(), 2u);
+  p::FrameMsg fm;
+  ASSERT_TRUE(p::parse_frame(r[1].payload.data(), uint16_t(r[1].payload.size()), &fm));
+  EXPECT_EQ(fm.frame_index, 1u);
+  EXPECT_EQ(fm.frame_flags & p::kFrameUnderrun, 0);
+}
+
 TEST_F(BoardAppTest, SamplesOutsideHilModesOrWithTheWrongCountAreRefused) {
   boot();
   send(p::encode_samples, block(0, 0));
