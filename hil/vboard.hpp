@@ -55,6 +55,21 @@ struct AdcEvent {
 AdcEvent adc_event_at_time(double seconds, uint8_t channel, uint32_t millivolts,
                            uint32_t frequency_hz = 16000000);
 
+// simavr 1.6's ADC transfer (avr_adc.c, avr_adc_read_l): code = min(1023, mV * 1023 / Vref)
+// in unsigned integer arithmetic (truncating), the millivolts latched when the firmware reads
+// ADCL. The real ATmega2560 (and dsp/adc.hpp's ideal model) is code = floor(V * 1024 / Vref):
+// for the same whole millivolts simavr's code is the same or 1 lower (docs/hil.md).
+inline uint16_t simavr_adc_code(uint32_t millivolts, uint32_t vref_mv) {
+  const uint64_t c = static_cast<uint64_t>(millivolts) * 1023u / vref_mv;
+  return static_cast<uint16_t>(c > 1023u ? 1023u : c);
+}
+// The smallest whole millivolts that simavr converts to `code` (0..1023): inject this to make
+// the emulated ADC return a chosen code exactly (1 mV is 0.2 LSB at Vref = 5 V, so every code
+// is reachable).
+inline uint32_t simavr_mv_for_code(uint16_t code, uint32_t vref_mv) {
+  return static_cast<uint32_t>((static_cast<uint64_t>(code) * vref_mv + 1022u) / 1023u);
+}
+
 // Where Debian's arduino-core-avr puts the Mega's stk500v2 bootloader ("" if not installed).
 std::string default_bootloader_hex();
 

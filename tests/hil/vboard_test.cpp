@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -104,6 +105,35 @@ TEST(VBoardTest, AdcReadsInjectedMillivoltsWithSimavrScaling) {
   for (const auto& c : cases) {
     board.set_adc_mv(c.ch, c.mv);
     EXPECT_EQ(query_adc(t, c.ch), c.code) << "channel " << int(c.ch) << " at " << c.mv << " mV";
+  }
+}
+
+TEST(VBoardTest, SimavrMillivoltsForACodeConvertBackToThatCode) {
+  for (uint32_t vref : {5000u, 3300u, 1100u}) {
+    for (uint32_t code = 0; code <= 1023; ++code) {
+      const uint32_t mv = simavr_mv_for_code(static_cast<uint16_t>(code), vref);
+      EXPECT_EQ(simavr_adc_code(mv, vref), code) << vref << " mV ref";
+      if (mv > 0) {
+        EXPECT_EQ(simavr_adc_code(mv - 1, vref), code - 1) << vref << " mV ref";
+      }
+    }
+  }
+  // Against the real ATmega2560's ideal transfer floor(mV * 1024 / Vref): same or 1 lower.
+  for (uint32_t mv = 0; mv <= 5000; ++mv) {
+    const uint32_t real = std::min<uint32_t>(1023, mv * 1024 / 5000);
+    const uint32_t sim = simavr_adc_code(mv, 5000);
+    EXPECT_TRUE(sim == real || sim + 1 == real) << mv << " mV";
+  }
+}
+
+TEST(VBoardTest, EmulatedAdcReturnsExactlyTheCodeChosenThroughSimavrMvForCode) {
+  VBoard board(echo_config());
+  board.start();
+  PtyTransport t(board.pty_path());
+  ASSERT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  for (const uint16_t code : std::vector<uint16_t>{0, 1, 2, 100, 511, 512, 777, 1000, 1022, 1023}) {
+    board.set_adc_mv(2, simavr_mv_for_code(code, 5000));
+    EXPECT_EQ(query_adc(t, 2), code);
   }
 }
 
