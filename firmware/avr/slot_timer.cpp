@@ -174,14 +174,24 @@ SlotEngine& slot_engine() {
 using namespace hc::fw;
 using namespace hc::fw::hw;
 
-// One interrupt per slot does all the ADC work (no ADC interrupt): it reads the previous slot's
-// conversion (finished 104 us after its start, before this slot began), starts this slot's
-// first, so its sample instant sits a fixed few cycles after the compare match whatever the
-// bookkeeping costs (frame close at slot 0), then files the previous code and runs the engine.
+// One interrupt per conversion slot does all the ADC work (no ADC interrupt): it reads the
+// previous conversion (finished 104 us after its start, before this slot began), starts this
+// slot's first, so its sample instant sits a fixed few cycles after the compare match whatever
+// the bookkeeping costs (frame close at slot 0), then files the previous code and runs the engine.
+// The round's two idle slots get no interrupt of their own: after slot 5 the compare period is
+// stretched to 3 slots (OCR1A = 5999; CTC takes a new TOP at once, and the ISR runs long before
+// TCNT1 reaches it), and the next round's slot-0 interrupt runs the engine through slots 6 and 7
+// before its own (same sequence of begin_slot calls, 6000 interrupts/s instead of 8000).
 // A conversion still running at a slot start (only if interrupts were blocked for > 20 us) is
 // dropped and counted rather than attributed to the wrong channel.
 ISR(TIMER1_COMPA_vect) {
-  const uint8_t slot = g_engine.slot();
+  uint8_t slot = g_engine.slot();
+  const bool after_gap = slot % kSlotsPerRound == kChannels;  // the engine still expects slot 6
+  if (after_gap) {
+    OCR1A = kSlotCycles - 1u;
+    slot = static_cast<uint8_t>(slot + 2u == kSlotsPerFrame ? 0 : slot + 2u);
+  }
+  const uint8_t pos = static_cast<uint8_t>(slot % kSlotsPerRound);  // 0..5 here
   if (g_live) {
     const uint8_t prev = g_pending_channel;
     uint16_t code = 0;
@@ -194,19 +204,18 @@ ISR(TIMER1_COMPA_vect) {
         code = ADC;
         have = true;
       }
-      const uint8_t ch = slot < kSlotsPerFrame && (slot % kSlotsPerRound) < kChannels
-                             ? static_cast<uint8_t>(slot % kSlotsPerRound)
-                             : kSlotIdle;
-      g_pending_channel = ch;
-      if (ch != kSlotIdle) {
-        select_input(g_adc_pin[ch]);
-        ADCSRA = kAdcsraBase | _BV(ADIF) | _BV(ADSC);
-      }
+      g_pending_channel = pos;
+      select_input(g_adc_pin[pos]);
+      ADCSRA = kAdcsraBase | _BV(ADIF) | _BV(ADSC);
     }
     if (have) g_engine.add_conversion(prev, code);  // before slot 0 closes the frame
   }
+  if (after_gap) {
+    // Lock lines sampled once per round (10 samples per frame), then the two idle slots.
+    g_engine.begin_slot(0, g_live ? lock_inputs() : 0xFFu, g_fifo);
+    g_engine.begin_slot(0, 0xFFu, g_fifo);
+  }
   const uint32_t t_us = slot == 0 ? micros_now() : 0;  // used at frame close only
-  // Lock lines sampled once per round, in its first idle slot: 10 samples per frame.
-  const uint8_t lock = g_live && slot % kSlotsPerRound == kChannels ? lock_inputs() : 0xFFu;
-  g_engine.begin_slot(t_us, lock, g_fifo);
+  g_engine.begin_slot(t_us, 0xFFu, g_fifo);
+  if (pos == kChannels - 1u) OCR1A = 3u * kSlotCycles - 1u;  // skip the idle slots' interrupts
 }
