@@ -7,8 +7,9 @@ namespace hc {
 namespace fw {
 namespace hw {
 
+volatile uint32_t g_cycle_overflows = 0;
+
 namespace {
-volatile uint32_t g_overflows = 0;  // Timer3 overflows: bits 16..47 of the count
 uint16_t g_probe_overhead = 0;
 
 // Both halves read with interrupts off. An overflow whose ISR has not run yet shows as TOV3
@@ -18,7 +19,7 @@ inline void read_count(uint32_t* hi, uint16_t* lo) {
   const uint8_t sreg = SREG;
   cli();
   uint16_t t = TCNT3;
-  uint32_t h = g_overflows;
+  uint32_t h = g_cycle_overflows;
   if (TIFR3 & _BV(TOV3)) {
     t = TCNT3;
     ++h;
@@ -33,7 +34,7 @@ void cycle_counter_init() {
   TCCR3A = 0;
   TCCR3B = 0;
   TCNT3 = 0;
-  g_overflows = 0;
+  g_cycle_overflows = 0;
   TIFR3 = _BV(TOV3);
   TIMSK3 = _BV(TOIE3);
   TCCR3B = _BV(CS30);  // clk/1
@@ -77,5 +78,5 @@ uint16_t cycles_probe_overhead() {
 }  // namespace hc
 
 ISR(TIMER3_OVF_vect) {
-  hc::fw::hw::g_overflows = hc::fw::hw::g_overflows + 1;
+  hc::fw::hw::g_cycle_overflows = hc::fw::hw::g_cycle_overflows + 1;
 }

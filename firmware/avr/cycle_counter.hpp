@@ -8,6 +8,7 @@
 #ifndef HC_FIRMWARE_AVR_CYCLE_COUNTER_HPP
 #define HC_FIRMWARE_AVR_CYCLE_COUNTER_HPP
 
+#include <avr/io.h>
 #include <stdint.h>
 
 namespace hc {
@@ -26,6 +27,21 @@ uint32_t millis_now();
 // The cost of one cycles_now() call pair as seen by its caller, measured at start-up (the probe
 // overhead a measurement subtracts): t1 - t0 for back-to-back calls with interrupts off.
 uint16_t cycles_probe_overhead();
+
+// Timer3 overflows so far (bits 16..47 of the count); written by the overflow ISR only.
+extern volatile uint32_t g_cycle_overflows;
+
+// micros_now() for interrupt handlers (interrupts already off): inline, so the calling ISR
+// makes no call and saves no more registers than it uses.
+inline uint32_t micros_in_isr() {
+  uint16_t t = TCNT3;
+  uint32_t h = g_cycle_overflows;
+  if (TIFR3 & _BV(TOV3)) {  // an overflow whose ISR has not run yet
+    t = TCNT3;
+    ++h;
+  }
+  return (h << 12) | static_cast<uint32_t>(t >> 4);
+}
 
 }  // namespace hw
 }  // namespace fw

@@ -215,7 +215,7 @@ ISR(TIMER1_COMPA_vect) {
     g_engine.begin_slot(0, g_live ? lock_inputs() : 0xFFu, g_fifo);
     g_engine.begin_slot(0, 0xFFu, g_fifo);
   }
-  const uint32_t t_us = slot == 0 ? micros_now() : 0;  // used at frame close only
+  const uint32_t t_us = slot == 0 ? micros_in_isr() : 0;  // used at frame close only
   g_engine.begin_slot(t_us, 0xFFu, g_fifo);
   if (pos == kChannels - 1u) OCR1A = 3u * kSlotCycles - 1u;  // skip the idle slots' interrupts
 }
