@@ -416,6 +416,21 @@ FitResult fit_mean_euclidean(const std::vector<CalPoint>& pts, const std::vector
   if (!(o.eps_m > 0) || !(o.rel_tol >= 0) || o.max_iterations < 0) {
     throw CalibrationError("fit options: eps_m must be > 0, rel_tol >= 0, max_iterations >= 0");
   }
+  double lo[2] = {pts[idx[0]].x_m, pts[idx[0]].y_m}, hi[2] = {lo[0], lo[1]};
+  for (size_t i : idx) {
+    lo[0] = std::min(lo[0], pts[i].x_m);
+    hi[0] = std::max(hi[0], pts[i].x_m);
+    lo[1] = std::min(lo[1], pts[i].y_m);
+    hi[1] = std::max(hi[1], pts[i].y_m);
+  }
+  if (hi[0] - lo[0] < kMinCalibrationSpanM || hi[1] - lo[1] < kMinCalibrationSpanM) {
+    char b[160];
+    std::snprintf(b, sizeof b, "%.1f mm in X and %.1f mm in Y", 1e3 * (hi[0] - lo[0]),
+                  1e3 * (hi[1] - lo[1]));
+    throw CalibrationFitError(std::string("the reference positions span only ") + b +
+                              " (at least 10 mm each is needed): the sensor did not move over an "
+                              "area; record while moving it over the working area");
+  }
   std::vector<Eq1Sample> samples;
   samples.reserve(idx.size());
   for (size_t i : idx) {

@@ -59,6 +59,10 @@ static const int kCalibrationFormatVersion = 1;
 static const char* const kCalibrationFormat = "hypercube-calibration";
 // A fit needs at least this many usable points (training part) per carrier.
 static const size_t kMinCalibrationPoints = 10;
+// ... whose reference positions span at least this much (metres) along each sensor-frame axis: a
+// recording of a sensor that did not move over an area (e.g. a static run, where the ratios vary
+// by noise alone) would "fit" any position exactly and mean nothing elsewhere.
+static const double kMinCalibrationSpanM = 0.01;
 
 // One observation: the firmware's ratios and the ground truth it should give.
 struct CalPoint {
@@ -135,7 +139,8 @@ struct FitResult {
 };
 
 // Fits Eq. 1 on points idx. Throws CalibrationFitError for fewer than kMinCalibrationPoints
-// points or rank-deficient regressors (e.g. every point on one line of the (S_phi, S_psi) plane).
+// points, reference positions spanning less than kMinCalibrationSpanM along X or Y, or
+// rank-deficient regressors (e.g. every point on one line of the (S_phi, S_psi) plane).
 FitResult fit_mean_euclidean(const std::vector<CalPoint>& pts, const std::vector<size_t>& idx,
                              const FitOptions& o = FitOptions());
 

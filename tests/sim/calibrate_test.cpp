@@ -232,6 +232,19 @@ TEST_F(CalibrateTest, TooFewOrCollinearPointsAreFitErrors) {
   });
   EXPECT_NE(few.find("only 9 usable point(s)"), std::string::npos) << few;
   EXPECT_NE(few.find("at least 10"), std::string::npos) << few;
+  // A static sensor: the ratios vary by noise only, the reference not at all.
+  std::vector<sim::CalPoint> still(50, exact_point(known_coeffs(), 0.1, 0.05, 1.5));
+  Rng rng;
+  for (size_t i = 0; i < still.size(); ++i) {
+    still[i].s_phi += 1e-3 * rng.normal();
+    still[i].s_psi += 1e-3 * rng.normal();
+    still[i].y_m += 0.02 * static_cast<double>(i) / 49.0;  // moving along Y only is not enough
+  }
+  const std::string st =
+      error_of<CalibrationFitError>([&] { sim::fit_mean_euclidean(still, all(50)); });
+  EXPECT_NE(st.find("the reference positions span only 0.0 mm in X and 20.0 mm in Y"),
+            std::string::npos)
+      << st;
   // One row of the raster: S_psi constant, so a3, a4 and b cannot be told apart.
   std::vector<size_t> row;
   for (size_t i = 0; i < 20; ++i) row.push_back(i);
