@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -136,7 +137,7 @@ TEST_F(CalibrateTest, RecoversKnownCoefficientsFromNoiseFreeData) {
   const auto pts = raster(truth, 400);
   const sim::FitResult r = sim::fit_mean_euclidean(pts, all(pts.size()));
   // Noise-free data: least squares is already exact up to double rounding; the regressors
-  // (S^2, S, 1 on |S| <= 0.4) have a condition number of about 30, so a QR solve in double
+  // (S^2, S, 1 on |S| <= 0.4) have a condition number of about 20, so a QR solve in double
   // loses at most ~1e-14 on coefficients of order 1. 1e-10 leaves a wide margin and is still
   // far below half a Q7.24 LSB (3e-8), so the fixed-point integers must come out exactly.
   const double got[10] = {r.coeffs.phi.a1, r.coeffs.phi.a2, r.coeffs.phi.a3, r.coeffs.phi.a4,
@@ -187,6 +188,10 @@ TEST_F(CalibrateTest, BeatsLeastSquaresOnMeanEuclideanErrorWithOutliers) {
   const double clean_fit = sim::mean_euclidean_error(r.coeffs, clean, all(clean.size()));
   EXPECT_LT(clean_fit, clean_ls / 3);
   EXPECT_LT(clean_fit, 0.002);  // within the 2 mm noise
+  std::printf(
+      "  mean Euclidean error: least squares %.3f mm, fit %.3f mm (%d iterations); on "
+      "clean points %.3f mm, %.3f mm\n",
+      1e3 * j_ls, 1e3 * r.mean_m, r.iterations, 1e3 * clean_ls, 1e3 * clean_fit);
 }
 
 TEST_F(CalibrateTest, EachIterationLowersTheSmoothedObjectiveSoJRisesByAtMostHalfEps) {
