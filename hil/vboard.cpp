@@ -31,7 +31,7 @@ namespace hc::hil {
 namespace {
 
 // ATmega2560 data-space addresses of USART0 (datasheet, register summary).
-constexpr uint16_t kUcsr0a = 0xC0, kUcsr0b = 0xC1, kUbrr0l = 0xC4, kUbrr0h = 0xC5;
+constexpr uint16_t kUcsr0a = 0xC0, kUbrr0l = 0xC4, kUbrr0h = 0xC5;
 constexpr uint8_t kU2x0 = 1u << 1;
 constexpr uint8_t kAdcChannels = 8;  // simavr 1.6: adc_values[8]
 constexpr size_t kRxHold = 256;      // host bytes read ahead of the UART FIFO
@@ -86,7 +86,8 @@ void check_elf(const std::string& path) {
     throw VBoardError("firmware ELF " + path +
                       ": not an ELF file (no ELF magic; give the .elf, not the .hex)");
   if (got < 20) throw VBoardError("firmware ELF " + path + ": truncated ELF header");
-  const unsigned machine = h[5] == 1 ? (h[18] | (h[19] << 8)) : ((h[18] << 8) | h[19]);
+  const unsigned lo = h[5] == 1 ? h[18] : h[19], hi = h[5] == 1 ? h[19] : h[18];  // EI_DATA
+  const unsigned machine = lo | (hi << 8u);
   if (h[4] != 1 || machine != 83)  // ELFCLASS32, EM_AVR
     throw VBoardError("firmware ELF " + path + ": not an AVR ELF (e_machine " +
                       std::to_string(machine) + ", expected 83 = AVR; built with avr-gcc?)");

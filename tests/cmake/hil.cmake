@@ -51,3 +51,23 @@ if(HC_FIRMWARE_ELF)
 endif()
 gtest_discover_tests(vboard_hil_check TEST_PREFIX hil. PROPERTIES LABELS hil TIMEOUT 120
                      DISCOVERY_TIMEOUT 60)
+
+# The two commands (label unit: well under a second each).
+add_test(NAME hil.cli.vboard_prints_its_pty_and_runs
+         COMMAND hypercube vboard ${HC_UART_ECHO_ELF} --seconds 0.3)
+set_tests_properties(hil.cli.vboard_prints_its_pty_and_runs PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "on /dev/pts/[0-9]+ \\(free-running\\).*UART0 117647 baud.*cpu sleeping")
+add_test(NAME hil.cli.vboard_missing_elf_is_a_clear_error COMMAND hypercube vboard /nonexistent/fw.elf)
+set_tests_properties(hil.cli.vboard_missing_elf_is_a_clear_error PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "hypercube: error: firmware ELF /nonexistent/fw.elf: no such file")
+add_test(NAME hil.cli.vboard_bad_adc_option_is_a_clear_error
+         COMMAND hypercube vboard ${HC_UART_ECHO_ELF} --adc 0:100)
+set_tests_properties(hil.cli.vboard_bad_adc_option_is_a_clear_error PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "--adc 0:100: expected CH=MV")
+add_test(NAME hil.cli.vboard_adc_channel_simavr_lacks_is_refused
+         COMMAND hypercube vboard ${HC_UART_ECHO_ELF} --adc 9=100)
+set_tests_properties(hil.cli.vboard_adc_channel_simavr_lacks_is_refused PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "channel 9 out of range \\(simavr 1.6 models ADC0..ADC7 only\\)")
+add_test(NAME hil.cli.ports_lists_ports_or_says_there_are_none COMMAND hypercube ports)
+set_tests_properties(hil.cli.ports_lists_ports_or_says_there_are_none PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "^/dev/|no serial ports found")
