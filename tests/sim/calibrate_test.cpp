@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "dsp/estimator_ref.hpp"
+#include "sim/frames.hpp"
 #include "sim/generate.hpp"
 #include "sim/scenario.hpp"
 #include "sim/vector_set.hpp"
@@ -682,6 +683,42 @@ TEST_F(CalibrateTest, VectorSetTargetsAreTheOffsetFromEachLedInTheRotatingSensor
     EXPECT_LT(f.train.mean_m, 0.03) << "carrier " << d.carrier;
     EXPECT_LT(f.held_out.mean_m, 0.03) << "carrier " << d.carrier;
   }
+}
+
+TEST_F(CalibrateTest, FirmwareCoreWithTheFileReproducesTheDoubleFitToAMicrometre) {
+  // The calibration file applied to the firmware core (sim::recompute_frames on the set's ADC
+  // codes) must give what the double fit predicts: per axis, Q7.24 rounding of 5 coefficients
+  // (<= 5 2^-25 = 1.5e-7 in r, times Z = 2 m: 0.3 um) plus the core's rounding to whole um
+  // (0.5 um) stays below 1 um.
+  const fs::path dir = root_ / "robot";
+  sim::generate_vector_set(sim::parse_scenario(kRobot, "cal_robot.toml"), dir.string(), false);
+  const vec::VectorSet set(dir.string());
+  const sim::CalInput in = sim::calibration_input_from_vector_set(set);
+  sim::CalibrationFile file;
+  file.z_um = in.z_um;
+  for (const sim::CalData& d : in.carriers) {
+    file.carriers.push_back(sim::calibrate_carrier(d, in.z_um, 0.2, 20));
+  }
+  sim::FirmwareSetup fws = sim::firmware_setup_from_json(set.manifest()["firmware"], "manifest");
+  sim::apply_calibration(file, fws.config);
+  const vec::Table frames = set.load("frames");
+  const auto rows = sim::recompute_frames(fws.config, set.load("adc"), frames);
+  ASSERT_EQ(rows.size(), frames.rows());
+  size_t compared = 0;
+  for (const sim::CarrierCalibrationFit& c : file.carriers) {
+    const int k = c.carrier;
+    for (const auto& row : rows) {
+      if (row[sim::frames_col(k, "flags")] != 0) continue;
+      est::Ratios s;
+      s.s_phi = static_cast<double>(row[sim::frames_col(k, "s_phi_q29")]) / 536870912.0;
+      s.s_psi = static_cast<double>(row[sim::frames_col(k, "s_psi_q29")]) / 536870912.0;
+      const double xs = -2e6 * est::eq1(c.coeffs.phi, s), ys = -2e6 * est::eq1(c.coeffs.psi, s);
+      EXPECT_LE(std::fabs(static_cast<double>(row[sim::frames_col(k, "xs_um")]) - xs), 1.0);
+      EXPECT_LE(std::fabs(static_cast<double>(row[sim::frames_col(k, "ys_um")]) - ys), 1.0);
+      ++compared;
+    }
+  }
+  EXPECT_GE(compared, 300u);
 }
 
 }  // namespace
