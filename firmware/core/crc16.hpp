@@ -9,7 +9,7 @@
 // 16 bits in frames far longer than the link's 138-byte maximum, and its byte-wise update needs
 // no table (a 256-entry uint16 table would cost 512 bytes of the AVR's 8 KiB RAM unless put in
 // PROGMEM, which the host does not have). crc16_update() is the shift-and-xor form of one byte
-// of the MSB-first polynomial division (about 20 AVR instructions); crc16_update_bitwise() is the
+// of the MSB-first polynomial division, in 8-bit operations; crc16_update_bitwise() is the
 // textbook bit-at-a-time division, kept as the reference the tests compare it against.
 #ifndef HC_FIRMWARE_CORE_CRC16_HPP
 #define HC_FIRMWARE_CORE_CRC16_HPP
@@ -23,14 +23,17 @@ static const uint16_t kCrc16Init = 0xFFFFu;
 static const uint16_t kCrc16Poly = 0x1021u;
 static const uint16_t kCrc16Check = 0x29B1u;  // CRC of the 9 ASCII bytes "123456789"
 
-// One byte into the running CRC. All arithmetic in unsigned (16-bit on AVR, wider on the host;
-// every intermediate is masked to 16 bits, so the result does not depend on int's width).
+// One byte into the running CRC: the byte-wise form of crc = (crc << 8) ^ (x << 12) ^ (x << 5)
+// ^ x with x = (crc >> 8) ^ byte, x ^= x >> 4 (16-bit arithmetic), split into its two result
+// bytes so that the AVR needs only 8-bit operations (no 16-bit shift loops: ~15 cycles a byte).
+// Nothing depends on the width of int.
 inline uint16_t crc16_update(uint16_t crc, uint8_t byte) {
-  unsigned x = static_cast<unsigned>(crc >> 8) ^ byte;  // the byte meets the CRC's high byte
-  x ^= x >> 4;
-  const unsigned low = static_cast<unsigned>(crc << 8) & 0xFFFFu;
-  const unsigned r = low ^ ((x << 12) & 0xFFFFu) ^ ((x << 5) & 0xFFFFu) ^ x;
-  return static_cast<uint16_t>(r & 0xFFFFu);
+  uint8_t x = static_cast<uint8_t>(static_cast<uint8_t>(crc >> 8) ^ byte);
+  x = static_cast<uint8_t>(x ^ (x >> 4));
+  const uint8_t lo = static_cast<uint8_t>(crc & 0xFFu);
+  const uint8_t hi = static_cast<uint8_t>(lo ^ static_cast<uint8_t>(x << 4) ^ (x >> 3));
+  const uint8_t nlo = static_cast<uint8_t>(static_cast<uint8_t>(x << 5) ^ x);
+  return static_cast<uint16_t>((static_cast<unsigned>(hi) << 8) | nlo);
 }
 
 // The same, one bit at a time (reference for the tests).

@@ -52,6 +52,14 @@
 #include "firmware/core/crc16.hpp"
 #include "firmware/core/frame_pipeline.hpp"
 
+// The frame-end work stays out of line so that Decoder::push's per-byte path is a few
+// instructions on the AVR (GCC and clang; other compilers just decide for themselves).
+#if defined(__GNUC__) || defined(__clang__)
+#define HC_PROTO_NOINLINE __attribute__((noinline))
+#else
+#define HC_PROTO_NOINLINE
+#endif
+
 namespace hc {
 namespace proto {
 
@@ -294,26 +302,44 @@ inline uint16_t unpack_code(const uint8_t* packed, uint8_t i) {
   return static_cast<uint16_t>((two >> shift) & 0x3FFu);
 }
 
+// All count codes at once (same result as unpack_code for each i): four codes from each five
+// bytes with fixed shifts, about 4x faster than unpack_code on the AVR.
+inline void unpack_codes(const uint8_t* packed, uint8_t count, uint16_t* out) {
+  uint8_t i = 0;
+  for (; static_cast<uint8_t>(i + 4u) <= count; i = static_cast<uint8_t>(i + 4u), packed += 5) {
+    const unsigned b1 = packed[1], b2 = packed[2], b3 = packed[3];
+    out[i] = static_cast<uint16_t>(packed[0] | ((b1 & 0x03u) << 8));
+    out[i + 1] = static_cast<uint16_t>((b1 >> 2) | ((b2 & 0x0Fu) << 6));
+    out[i + 2] = static_cast<uint16_t>((b2 >> 4) | ((b3 & 0x3Fu) << 4));
+    out[i + 3] = static_cast<uint16_t>((b3 >> 6) | (static_cast<unsigned>(packed[4]) << 2));
+  }
+  for (uint8_t k = 0; i < count; ++i, ++k) out[i] = unpack_code(packed, k);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Encoding
 // ---------------------------------------------------------------------------------------------
-// Serialises one message straight into its wire frame: CRC and COBS are computed on the fly, so
-// no second buffer is needed (AVR RAM). Used by every encode_xxx; usable for new messages.
+// Serialises one message straight into its wire frame in the caller's buffer, no second buffer
+// (AVR RAM): the message goes to out[2..], finish() appends the CRC (computed in one pass) and
+// COBS-encodes in place. In place works because every message is shorter than 254 bytes: each
+// non-zero byte stays where it is, each 0x00 becomes the distance to the next 0x00 (or to the
+// end), and out[1] the distance to the first; out[0] and the end get the 0x00 delimiters. Used
+// by every encode_xxx; usable for new messages (payload <= kMaxPayload).
 class FrameWriter {
  public:
   FrameWriter(uint8_t* out, uint16_t cap, uint8_t type, uint16_t seq)
-      : out_(out),
-        cap_(cap),
-        cobs_(cap > 2 ? out + 1 : out, cap > 2 ? static_cast<uint16_t>(cap - 2u) : 0),
-        crc_(kCrc16Init),
-        ok_(cap > 2) {
+      : out_(out), cap_(cap), pos_(2), ok_(true) {
     if (cap_ > 0) out_[0] = 0;
     u8(type);
     u16(seq);
   }
   void u8(uint8_t b) {
-    crc_ = crc16_update(crc_, b);
-    cobs_.put(b);
+    if (pos_ >= cap_) {
+      ok_ = false;
+      return;
+    }
+    out_[pos_] = b;
+    pos_ = static_cast<uint16_t>(pos_ + 1u);
   }
   void u16(uint16_t v) {
     u8(static_cast<uint8_t>(v & 0xFFu));
@@ -328,22 +354,28 @@ class FrameWriter {
     for (uint8_t i = 0; i < n; ++i) u8(p[i]);
   }
   void fail() { ok_ = false; }
-  // Appends the CRC, closes COBS, adds the trailing 0x00; the frame's length or 0.
+  // Appends the CRC, COBS-encodes, adds the trailing 0x00; the frame's length or 0.
   uint16_t finish() {
-    const uint16_t crc = crc_;
-    cobs_.put(static_cast<uint8_t>(crc & 0xFFu));
-    cobs_.put(static_cast<uint8_t>(crc >> 8));
-    const uint16_t n = cobs_.finish();
-    if (!ok_ || n == 0 || n + 2u > cap_) return 0;
-    out_[n + 1u] = 0;
-    return static_cast<uint16_t>(n + 2u);
+    if (!ok_) return 0;
+    const uint16_t crc = crc16(out_ + 2, static_cast<uint16_t>(pos_ - 2u));
+    u16(crc);
+    if (!ok_ || pos_ >= cap_ || pos_ - 2u > kMaxMessage) return 0;
+    uint16_t next_zero = pos_;  // the trailing delimiter
+    for (uint16_t i = static_cast<uint16_t>(pos_ - 1u); i >= 2; --i) {
+      if (out_[i] == 0) {
+        out_[i] = static_cast<uint8_t>(next_zero - i);
+        next_zero = i;
+      }
+    }
+    out_[1] = static_cast<uint8_t>(next_zero - 1u);
+    out_[pos_] = 0;
+    return static_cast<uint16_t>(pos_ + 1u);
   }
 
  private:
   uint8_t* out_;
   uint16_t cap_;
-  CobsEncoder cobs_;
-  uint16_t crc_;
+  uint16_t pos_;
   bool ok_;
 };
 
@@ -587,7 +619,33 @@ class Decoder {
   bool push(uint8_t b) {
     ready_ = false;
     const uint8_t r = static_cast<uint8_t>(cobs_.push(b));
-    if (r == Cobs::kNone) return false;
+    if (r == Cobs::kNone) return false;  // the common case, kept small for the AVR
+    return complete(r);
+  }
+
+  // The last message (valid after push() returned true, until the next push()).
+  bool ready() const { return ready_; }
+  uint8_t type() const { return cobs_.data()[0]; }
+  uint16_t seq() const { return get_u16(cobs_.data() + 1); }
+  const uint8_t* payload() const { return cobs_.data() + kHeaderBytes; }
+  uint8_t payload_len() const {
+    return static_cast<uint8_t>(cobs_.length() - kHeaderBytes - kCrcBytes);
+  }
+
+  const RxCounters& counters() const { return c_; }
+  void reset_counters() {
+    RxCounters z = {0, 0, 0, 0, 0, 0, 0};
+    c_ = z;
+  }
+  // Type and seq of the last frame dropped as unknown type or bad length (its CRC was good, so
+  // these are trustworthy): for the NAK the board answers it with.
+  uint8_t rejected_type() const { return rej_type_; }
+  uint16_t rejected_seq() const { return rej_seq_; }
+
+ private:
+  typedef CobsDecoder<kMaxMessage> Cobs;
+  // The end of a frame: checks in the documented order, one counter per dropped frame.
+  HC_PROTO_NOINLINE bool complete(uint8_t r) {
     if (r == Cobs::kTruncated) {
       sat_inc(&c_.truncated);
       return false;
@@ -623,28 +681,6 @@ class Decoder {
     ready_ = true;
     return true;
   }
-
-  // The last message (valid after push() returned true, until the next push()).
-  bool ready() const { return ready_; }
-  uint8_t type() const { return cobs_.data()[0]; }
-  uint16_t seq() const { return get_u16(cobs_.data() + 1); }
-  const uint8_t* payload() const { return cobs_.data() + kHeaderBytes; }
-  uint8_t payload_len() const {
-    return static_cast<uint8_t>(cobs_.length() - kHeaderBytes - kCrcBytes);
-  }
-
-  const RxCounters& counters() const { return c_; }
-  void reset_counters() {
-    RxCounters z = {0, 0, 0, 0, 0, 0, 0};
-    c_ = z;
-  }
-  // Type and seq of the last frame dropped as unknown type or bad length (its CRC was good, so
-  // these are trustworthy): for the NAK the board answers it with.
-  uint8_t rejected_type() const { return rej_type_; }
-  uint16_t rejected_seq() const { return rej_seq_; }
-
- private:
-  typedef CobsDecoder<kMaxMessage> Cobs;
   void reject(const uint8_t* d) {
     rej_type_ = d[0];
     rej_seq_ = get_u16(d + 1);
@@ -793,7 +829,7 @@ inline bool parse_samples_header(const uint8_t* p, uint16_t len, SamplesHeader* 
 
 inline bool parse_samples(const uint8_t* p, uint16_t len, SamplesMsg* m) {
   if (!parse_samples_header(p, len, &m->h)) return false;
-  for (uint8_t i = 0; i < m->h.count; ++i) m->codes[i] = unpack_code(p + kSamplesHeaderBytes, i);
+  unpack_codes(p + kSamplesHeaderBytes, m->h.count, m->codes);
   return true;
 }
 

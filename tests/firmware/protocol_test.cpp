@@ -386,6 +386,22 @@ TEST(ProtocolTest, SamplesRoundTripForEveryCount) {
   }
 }
 
+TEST(ProtocolTest, UnpackCodesEqualsUnpackCodeForEveryCount) {
+  for (uint8_t n = 0; n <= p::kMaxBlockCodes; ++n) {
+    const p::SamplesMsg in = sample_block(n * 7919u, n);
+    const Bytes w = wire(p::encode_samples, in, 0);
+    p::Decoder d(p::kSideBoard);
+    const auto got = feed(d, w);
+    ASSERT_EQ(got.size(), 1u);
+    uint16_t all[p::kMaxBlockCodes] = {};
+    p::unpack_codes(got[0].payload.data() + p::kSamplesHeaderBytes, n, all);
+    for (uint8_t i = 0; i < n; ++i) {
+      EXPECT_EQ(all[i], p::unpack_code(got[0].payload.data() + p::kSamplesHeaderBytes, i));
+      EXPECT_EQ(all[i], in.codes[i]);
+    }
+  }
+}
+
 TEST(ProtocolTest, SamplesOf60CodesTake75Bytes) {
   EXPECT_EQ(p::samples_payload_len(60), 85);
 }
