@@ -33,9 +33,13 @@ namespace {
 // ATmega2560 data-space addresses of USART0 (datasheet, register summary).
 constexpr uint16_t kUcsr0a = 0xC0, kUbrr0l = 0xC4, kUbrr0h = 0xC5;
 constexpr uint8_t kU2x0 = 1u << 1;
-constexpr uint8_t kAdcChannels = 8;  // simavr 1.6: adc_values[8]
-constexpr size_t kRxHold = 256;      // host bytes read ahead of the UART FIFO
-constexpr size_t kTxCap = 1u << 20;  // board bytes waiting for a slow client
+// ADC registers (data space) and bits.
+constexpr uint16_t kAdcl = 0x78, kAdch = 0x79, kAdcsrb = 0x7B, kAdmux = 0x7C;
+constexpr uint8_t kMux5 = 1u << 3, kAdlar = 1u << 5;
+constexpr uint8_t kAdcChannels = 16;
+constexpr uint8_t kSimavrAdcChannels = 8;  // simavr 1.6: adc_values[8], ADC_IRQ_ADC0..7 only
+constexpr size_t kRxHold = 256;            // host bytes read ahead of the UART FIFO
+constexpr size_t kTxCap = 1u << 20;        // board bytes waiting for a slow client
 
 std::atomic<int> g_log_level{LOG_ERROR};
 
@@ -122,7 +126,13 @@ struct VBoard::Sim {
   VBoard* owner = nullptr;
   avr_t* avr = nullptr;
   avr_irq_t* uart_in = nullptr;
-  avr_irq_t* adc[kAdcChannels] = {};
+  avr_irq_t* adc[kSimavrAdcChannels] = {};
+  // ADC8..ADC15, which simavr 1.6 does not model: their millivolts, and simavr's own ADCL/ADCH
+  // read handlers, which still serve ADC0..7 and the internal inputs.
+  uint32_t high_mv[kAdcChannels - kSimavrAdcChannels] = {};
+  bool high_latched = false;
+  avr_io_read_t simavr_read_l = nullptr, simavr_read_h = nullptr;
+  void *simavr_read_l_param = nullptr, *simavr_read_h_param = nullptr;
   bool xoff = true;  // no room until the UART says so (RXEN with an empty FIFO raises XON)
   bool baud_written = false;
   std::deque<uint8_t> rx;          // host -> board
@@ -140,7 +150,10 @@ struct VBoard::Sim {
   }
 
   void apply(const AdcEvent& e) {
-    avr_raise_irq(adc[e.channel], e.millivolts);
+    if (e.channel < kSimavrAdcChannels)
+      avr_raise_irq(adc[e.channel], e.millivolts);
+    else
+      high_mv[e.channel - kSimavrAdcChannels] = e.millivolts;
     owner->adc_applied_.fetch_add(1);
   }
 
@@ -169,6 +182,40 @@ struct VBoard::Sim {
                      [](const AdcEvent& a, const AdcEvent& b) { return a.cycle < b.cycle; });
     schedule = std::move(rest);
     next = 0;
+  }
+
+  // Single-ended ADC8..15 (ADCSRB.MUX5 = 1, MUX4:0 = 0..7), else -1.
+  int high_channel() const {
+    const uint8_t mux = avr->data[kAdmux] & 0x1Fu;
+    if (!(avr->data[kAdcsrb] & kMux5) || mux >= 8) return -1;
+    return 8 + mux;
+  }
+  // The same transfer as simavr's for ADC0..7 (simavr_adc_code), the same reference choice
+  // (REFS1:0 = AREF, AVCC, 1.1 V, 2.56 V) and ADLAR, latched on the ADCL read like simavr.
+  void latch_high(int ch) {
+    static const uint32_t kInternal[4] = {0, 0, 1100, 2560};
+    const uint8_t refs = static_cast<uint8_t>(avr->data[kAdmux] >> 6);
+    const uint32_t vref = refs == 0 ? avr->aref : refs == 1 ? avr->avcc : kInternal[refs];
+    uint32_t code = simavr_adc_code(high_mv[ch - kSimavrAdcChannels], vref ? vref : 3300);
+    if (avr->data[kAdmux] & kAdlar) code <<= 6;
+    avr->data[kAdcl] = static_cast<uint8_t>(code & 0xFFu);
+    avr->data[kAdch] = static_cast<uint8_t>(code >> 8);
+    high_latched = true;
+  }
+  static uint8_t read_adcl(avr_t* avr, avr_io_addr_t addr, void* param) {
+    auto* s = static_cast<Sim*>(param);
+    const int ch = s->high_channel();
+    if (ch < 0) return s->simavr_read_l(avr, addr, s->simavr_read_l_param);
+    s->latch_high(ch);
+    return avr->data[addr];
+  }
+  static uint8_t read_adch(avr_t* avr, avr_io_addr_t addr, void* param) {
+    auto* s = static_cast<Sim*>(param);
+    const int ch = s->high_channel();
+    if (ch < 0) return s->simavr_read_h(avr, addr, s->simavr_read_h_param);
+    if (!s->high_latched) s->latch_high(ch);  // ADCH read alone (ADLAR, 8-bit use)
+    s->high_latched = false;
+    return avr->data[addr];
   }
 
   uint32_t baud() const {
@@ -212,7 +259,7 @@ VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make
   for (const auto& e : config_.adc_schedule)
     if (e.channel >= kAdcChannels)
       throw VBoardError("ADC schedule: channel " + std::to_string(e.channel) +
-                        " out of range (simavr 1.6 models ADC0..ADC7 only)");
+                        " out of range (the ATmega2560 has ADC0..ADC15)");
   realtime_.store(config_.realtime);
   reset_on_open_.store(config_.reset_on_open);
 
@@ -287,9 +334,22 @@ VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make
   avr_irq_t* ubrr = avr_iomem_getirq(avr, kUbrr0l, nullptr, AVR_IOMEM_IRQ_ALL);
   avr_irq_set_flags(ubrr, static_cast<uint8_t>(avr_irq_get_flags(ubrr) & ~IRQ_FLAG_FILTERED));
   avr_irq_register_notify(ubrr, Sim::on_ubrr, &s);
-  for (uint8_t c = 0; c < kAdcChannels; ++c)
+  for (uint8_t c = 0; c < kSimavrAdcChannels; ++c)
     s.adc[c] = avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + c);
   if (!s.uart_in || !s.adc[0]) fail("libsimavr: the atmega2560 core lacks UART0 or ADC irqs");
+  // ADC8..15: wrap simavr's ADCL/ADCH read handlers (replaced in place, as avr_register_io_read
+  // would, without its "already registered" warning).
+  auto& io_l = avr->io[AVR_DATA_TO_IO(kAdcl)].r;
+  auto& io_h = avr->io[AVR_DATA_TO_IO(kAdch)].r;
+  if (!io_l.c || !io_h.c) fail("libsimavr: the atmega2560 core has no ADCL/ADCH read handlers");
+  s.simavr_read_l = io_l.c;
+  s.simavr_read_l_param = io_l.param;
+  s.simavr_read_h = io_h.c;
+  s.simavr_read_h_param = io_h.param;
+  io_l.c = Sim::read_adcl;
+  io_l.param = &s;
+  io_h.c = Sim::read_adch;
+  io_h.param = &s;
   s.add_schedule(config_.adc_schedule);
 
   // The pty: raw, so the line discipline never echoes or translates the link's bytes. The
@@ -347,7 +407,7 @@ void VBoard::stop() {
 void VBoard::set_adc_mv(uint8_t channel, uint32_t millivolts) {
   if (channel >= kAdcChannels)
     throw VBoardError("ADC channel " + std::to_string(channel) +
-                      " out of range (simavr 1.6 models ADC0..ADC7 only)");
+                      " out of range (the ATmega2560 has ADC0..ADC15)");
   std::lock_guard<std::mutex> l(mu_);
   pending_now_.push_back(AdcEvent{0, channel, millivolts});
 }
@@ -356,7 +416,7 @@ void VBoard::schedule_adc(const std::vector<AdcEvent>& events) {
   for (const auto& e : events)
     if (e.channel >= kAdcChannels)
       throw VBoardError("ADC schedule: channel " + std::to_string(e.channel) +
-                        " out of range (simavr 1.6 models ADC0..ADC7 only)");
+                        " out of range (the ATmega2560 has ADC0..ADC15)");
   std::lock_guard<std::mutex> l(mu_);
   pending_schedule_.insert(pending_schedule_.end(), events.begin(), events.end());
 }

@@ -10,12 +10,14 @@
 //   open, and counted as dropped while nobody does (as on a real board with the port closed).
 // * simavr paces UART bytes at 11 bit times per byte (it counts a parity bit even for 8N1) from
 //   the baud rate the firmware set; uart_baud() reports that rate (F_CPU / (8 or 16) / (UBRR+1)).
-// * ADC: millivolts on channels 0..7 through ADC_IRQ_ADC0 + n, either now (set_adc_mv, applied
-//   at the next instruction boundary of the emulation thread) or from a schedule in emulated
-//   cycles (applied by a simavr cycle timer at the first instruction boundary at or after the
-//   event's cycle: exact and independent of host speed). vcc, avcc and aref are set (5000 mV by
-//   default); simavr's ADC reads 0 without them. simavr 1.6 models ADC0..ADC7 only (its
-//   adc_values[] has 8 entries): channels 8..15 are refused with an error.
+// * ADC: millivolts on channels 0..15, either now (set_adc_mv, applied at the next 1 ms chunk
+//   boundary of the emulation thread) or from a schedule in emulated cycles (applied by a simavr
+//   cycle timer at the first instruction boundary at or after the event's cycle: exact and
+//   independent of host speed). Channels 0..7 go through simavr's ADC (ADC_IRQ_ADC0 + n);
+//   simavr 1.6 does not model ADC8..15 (its adc_values[] has 8 entries), so for those the board
+//   wraps simavr's ADCL/ADCH read handlers and converts with the same transfer
+//   (simavr_adc_code). vcc, avcc and aref are set (5000 mV by default); simavr's ADC reads 0
+//   without them.
 // * Speed: free-running (as fast as the host allows; the firmware's sleep is fast-forwarded to
 //   the next timer event) or throttled to real time (emulated time never runs ahead of the wall
 //   clock by more than 1 ms).

@@ -49,7 +49,7 @@ hil::AdcEvent parse_adc(const std::string& s) {
     return hil::AdcEvent{0, static_cast<uint8_t>(ch), static_cast<uint32_t>(mv)};
   } catch (const std::exception&) {
     throw std::runtime_error("--adc " + s +
-                             ": expected CH=MV, e.g. --adc 0=2500 (channel 0..7, "
+                             ": expected CH=MV, e.g. --adc 0=2500 (channel 0..15, "
                              "millivolts >= 0)");
   }
 }
@@ -124,7 +124,7 @@ const CommandRegistrar reg(80, [](CLI::App& app) {
               "load Debian's stk500v2 Mega bootloader (avrdude -c wiring can flash the board); "
               "implies --reset-on-open");
   c->add_option("--bootloader-hex", o->bootloader_hex, "bootloader Intel HEX file to load");
-  c->add_option("--adc", o->adc, "ADC input from reset on, CH=MV (channel 0..7, millivolts)");
+  c->add_option("--adc", o->adc, "ADC input from reset on, CH=MV (channel 0..15, millivolts)");
   c->add_option("--seconds", o->seconds, "stop after this many wall-clock seconds (0 = Ctrl-C)")
       ->check(CLI::NonNegativeNumber);
   c->add_option("--link", o->link, "also make a symlink to the pty at this path");

@@ -64,10 +64,10 @@ add_test(NAME hil.cli.vboard_bad_adc_option_is_a_clear_error
          COMMAND hypercube vboard ${HC_UART_ECHO_ELF} --adc 0:100)
 set_tests_properties(hil.cli.vboard_bad_adc_option_is_a_clear_error PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "--adc 0:100: expected CH=MV")
-add_test(NAME hil.cli.vboard_adc_channel_simavr_lacks_is_refused
-         COMMAND hypercube vboard ${HC_UART_ECHO_ELF} --adc 9=100)
-set_tests_properties(hil.cli.vboard_adc_channel_simavr_lacks_is_refused PROPERTIES LABELS unit
-  PASS_REGULAR_EXPRESSION "channel 9 out of range \\(simavr 1.6 models ADC0..ADC7 only\\)")
+add_test(NAME hil.cli.vboard_adc_channel_out_of_range_is_refused
+         COMMAND hypercube vboard ${HC_UART_ECHO_ELF} --adc 16=100)
+set_tests_properties(hil.cli.vboard_adc_channel_out_of_range_is_refused PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "channel 16 out of range \\(the ATmega2560 has ADC0..ADC15\\)")
 add_test(NAME hil.cli.ports_lists_ports_or_says_there_are_none COMMAND hypercube ports)
 set_tests_properties(hil.cli.ports_lists_ports_or_says_there_are_none PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "^/dev/|no serial ports found")

@@ -33,13 +33,13 @@ std::string as_text(const std::vector<uint8_t>& b) {
   return std::string(b.begin(), b.end());
 }
 
-// Bytes that uart_echo echoes (0xF0..0xF8 are its commands).
+// Bytes that uart_echo echoes (0xE0..0xF8 are its commands).
 std::vector<uint8_t> echo_payload(size_t n, uint32_t seed) {
   std::vector<uint8_t> out(n);
   for (size_t i = 0; i < n; ++i) {
     seed = seed * 1664525u + 1013904223u;
     uint8_t b = static_cast<uint8_t>(seed >> 24);
-    if (b >= 0xF0 && b <= 0xF8) b = static_cast<uint8_t>(b - 0x80);
+    if (b >= 0xE0 && b <= 0xF8) b = static_cast<uint8_t>(b - 0x80);
     out[i] = b;
   }
   return out;
@@ -254,12 +254,37 @@ TEST(VBoardTest, RejectsMissingNonElfAndNonAvrFilesWithClearErrors) {
   EXPECT_NE(error_of("").find("no firmware ELF"), std::string::npos);
 }
 
-TEST(VBoardTest, RefusesAdcChannelsSimavrDoesNotModel) {
-  VBoard board(echo_config());
-  EXPECT_THROW(board.set_adc_mv(8, 1000), VBoardError);
-  EXPECT_THROW(board.schedule_adc({AdcEvent{0, 15, 1000}}), VBoardError);
+TEST(VBoardTest, AdcChannels8To15WhichSimavrLacksReadTheirOwnMillivolts) {
   VBoardConfig c = echo_config();
-  c.adc_schedule = {AdcEvent{0, 9, 1}};
+  c.adc_schedule = {AdcEvent{0, 9, 1000}};
+  VBoard board(c);
+  board.start();
+  PtyTransport t(board.pty_path());
+  ASSERT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  auto query = [&](uint8_t ch) {
+    t.write({static_cast<uint8_t>(0xE0 | ch)});
+    const auto r = t.read_bytes(3, 2000ms);
+    EXPECT_EQ(r.size(), 3u);
+    if (r.size() != 3) return -1;
+    EXPECT_EQ(r[0], 0xE0 | ch);
+    return r[1] | (r[2] << 8);
+  };
+  EXPECT_EQ(query(9), 204);  // from the schedule: 1000 * 1023 / 5000
+  for (uint8_t ch = 8; ch < 16; ++ch) board.set_adc_mv(ch, 300u * ch);
+  board.set_adc_mv(1, 4000);
+  for (uint8_t ch = 8; ch < 16; ++ch)
+    EXPECT_EQ(query(ch), simavr_adc_code(300u * ch, 5000)) << "ADC" << int(ch);
+  EXPECT_EQ(query(1), 818);  // ADC1 (simavr's own path) is not disturbed: 4000 * 1023 / 5000
+  EXPECT_EQ(query(0), 0);    // nor ADC0, never set
+  EXPECT_EQ(query(9), 552);  // 2700 mV
+}
+
+TEST(VBoardTest, RefusesAdcChannelsTheAtmega2560DoesNotHave) {
+  VBoard board(echo_config());
+  EXPECT_THROW(board.set_adc_mv(16, 1000), VBoardError);
+  EXPECT_THROW(board.schedule_adc({AdcEvent{0, 255, 1000}}), VBoardError);
+  VBoardConfig c = echo_config();
+  c.adc_schedule = {AdcEvent{0, 16, 1}};
   EXPECT_THROW(VBoard b(c), VBoardError);
   EXPECT_THROW(adc_event_at_time(-1.0, 0, 0), VBoardError);
 }

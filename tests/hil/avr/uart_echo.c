@@ -5,6 +5,7 @@
 // emulated cycles can be checked deterministically. Then it prints "ECHO\n" and serves UART0
 // (117647 baud: U2X0, UBRR0 = 16) with interrupt-driven receive, sleeping in idle between bytes:
 //   0xF0 | ch (ch 0..7)  -> 0xF0 | ch, code low byte, code high byte (a fresh conversion)
+//   0xE0 | ch (ch 0..15) -> 0xE0 | ch, code low byte, code high byte (ADC8..15: MUX5 set)
 //   0xF8                 -> 0xF8, then the 20 boot samples as (low, high) byte pairs
 //   any other byte       -> echoed back
 #include <avr/interrupt.h>
@@ -29,7 +30,7 @@ static void tx(uint8_t b) {
 
 static uint16_t adc_read(uint8_t ch) {
   ADMUX = (uint8_t)(_BV(REFS0) | (ch & 7u));
-  ADCSRB = 0;
+  ADCSRB = ch >= 8 ? _BV(MUX5) : 0;
   ADCSRA = _BV(ADEN) | _BV(ADSC) | _BV(ADPS2) | _BV(ADPS1) | _BV(ADPS0);
   while (ADCSRA & _BV(ADSC)) {
   }
@@ -72,8 +73,8 @@ int main(void) {
     }
     sei();
     const uint8_t b = rx_buf[rx_tail++];
-    if ((b & 0xF8u) == 0xF0u) {
-      const uint16_t code = adc_read(b & 7u);
+    if ((b & 0xF8u) == 0xF0u || (b & 0xF0u) == 0xE0u) {
+      const uint16_t code = adc_read((b & 0xF0u) == 0xE0u ? (uint8_t)(b & 15u) : (uint8_t)(b & 7u));
       tx(b);
       tx((uint8_t)(code & 0xFFu));
       tx((uint8_t)(code >> 8));
