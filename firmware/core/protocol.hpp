@@ -76,6 +76,25 @@ static const uint8_t kMaxMessage = kHeaderBytes + kMaxPayload + kCrcBytes;  // 1
 static const uint8_t kMaxWireFrame = kMaxMessage + 1 + 2;  // COBS code byte + two 0x00: 138
 static const uint8_t kBuildIdBytes = 16;
 
+// Handshake after a port open (docs/protocol.md §7): opening a real Mega's port resets it (DTR)
+// and its stk500v2 bootloader listens for about 1-2 s; bytes sent meanwhile delay the
+// application (and "!!!" enters some bootloaders' monitor). So: wait kBootWaitMs, discard the
+// input, send HELLO every kHelloRetryMs with a fresh hello_nonce(), give up after
+// kHandshakeTimeoutMs.
+static const uint16_t kBootWaitMs = 1500;
+static const uint16_t kHelloRetryMs = 250;
+static const uint16_t kHandshakeTimeoutMs = 5000;
+// A nonce from any counter with no 0x21 byte ('!'), so that no HELLO frame contains "!!!".
+inline uint32_t hello_nonce(uint32_t counter) {
+  uint32_t n = 0;
+  for (uint8_t i = 0; i < 4; ++i) {
+    uint8_t b = static_cast<uint8_t>(counter >> (8u * i));
+    if (b == 0x21u) b = 0x22u;
+    n |= static_cast<uint32_t>(b) << (8u * i);
+  }
+  return n;
+}
+
 // Message types. Host -> board: 0x01..0x7F; board -> host: 0x81..0xFF.
 namespace msg {
 static const uint8_t kHello = 0x01;       // HelloReq

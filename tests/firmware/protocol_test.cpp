@@ -881,6 +881,25 @@ TEST(ProtocolTest, OnePercentByteFaultsCostAtMostOneFrameEachAndAreAllAccountedF
   EXPECT_EQ(d.counters().ok, delivered);
 }
 
+// docs/protocol.md §7: no HELLO frame may contain "!!!" (a Mega bootloader's monitor trigger),
+// whatever the seq, when its nonce comes from hello_nonce().
+TEST(ProtocolTest, HelloFramesWithHelloNonceNeverContainThreeExclamationMarks) {
+  uint32_t with_bang = 0;
+  for (uint32_t c = 0; c < 70000; ++c) {
+    const uint32_t counter = c * 0x01010101u + (c >> 3);  // sweeps 0x21 through every byte
+    const uint32_t nonce = p::hello_nonce(counter);
+    for (int i = 0; i < 4; ++i) EXPECT_NE((nonce >> (8 * i)) & 0xFF, 0x21u);
+    const Bytes w =
+        wire(p::encode_hello, p::HelloReq{p::kProtocolVersion, nonce}, static_cast<uint16_t>(c));
+    for (size_t i = 0; i + 2 < w.size(); ++i) {
+      if (w[i] == 0x21 && w[i + 1] == 0x21 && w[i + 2] == 0x21) ++with_bang;
+    }
+  }
+  EXPECT_EQ(with_bang, 0u);
+  EXPECT_EQ(p::hello_nonce(0x21212121u), 0x22222222u);
+  EXPECT_EQ(p::hello_nonce(0x12345678u), 0x12345678u);
+}
+
 TEST(ProtocolTest, SaturatingHelpersNeverWrap) {
   uint32_t c = 0xFFFFFFFEu;
   p::sat_inc(&c);
