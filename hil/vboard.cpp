@@ -26,6 +26,12 @@ extern "C" {
 #include <sim_io.h>
 }
 
+// simavr 1.6's avr_terminate() does not free its irq pool (names, hooks, the iomem irqs): a
+// fixed few kB per board, which LeakSanitizer (HC_SANITIZE builds) would report at exit.
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libsimavr.so\n";
+}
+
 namespace hc::hil {
 
 namespace {
@@ -294,6 +300,10 @@ VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make
     avr_load_firmware(avr, &fw);
     std::free(fw.flash);
     std::free(fw.eeprom);
+#if ELF_SYMBOLS
+    for (uint32_t i = 0; i < fw.symbolcount; ++i) std::free(fw.symbol[i]);
+    std::free(fw.symbol);
+#endif
   }
   if (!config_.bootloader_hex.empty()) {
     ihex_chunk_p chunks = nullptr;
