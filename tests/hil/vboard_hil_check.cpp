@@ -26,18 +26,17 @@ TEST(VBoardHil, RealTimeThrottleKeepsEmulatedTimeWithTheWallClock) {
   c.elf = HC_UART_ECHO_ELF;
   c.realtime = true;
   VBoard board(c);
+  const auto t0 = std::chrono::steady_clock::now();  // before the board's clock starts
   board.start();
-  const auto t0 = std::chrono::steady_clock::now();
-  const uint64_t c0 = board.cycles();
   std::this_thread::sleep_for(2000ms);
-  const double emulated = static_cast<double>(board.cycles() - c0) / board.frequency_hz();
+  const double emulated = board.emulated_seconds();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   board.stop();
   ASSERT_EQ(board.failure(), "");
-  // Never ahead: the throttle lets emulated time lead the wall clock by at most its 1 ms chunk
-  // (plus the first chunk before t0 was taken). Behind only by what a loaded host costs: on
-  // the shared 2-core machine the emulation can lose up to a few % to other processes, so the
-  // lower bound is 0.9 (an unthrottled board runs many times faster, see docs/hil.md).
+  // Never ahead: the throttle lets emulated time lead the wall clock (from the thread's start,
+  // after t0) by at most its 1 ms chunk. Behind only by what a loaded host costs (thread start,
+  // other processes on the shared 2-core machine): the lower bound is 0.9 (an unthrottled board
+  // runs 2.5 to 140 times faster, see docs/hil.md).
   EXPECT_LE(emulated, wall + 0.002) << "emulated " << emulated << " s in " << wall << " s";
   EXPECT_GE(emulated / wall, 0.9) << "emulated " << emulated << " s in " << wall << " s";
 }
