@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "hil/fault_transport.hpp"
 #include "hil/pty_transport.hpp"
 
 namespace hc::hil {
@@ -156,6 +157,29 @@ TEST(VBoardTest, AdcScheduleIsAppliedAtEmulatedCyclesNotWallClock) {
     EXPECT_EQ(code, i < 10 ? 204 : 613) << "boot sample " << i;  // 1000*1023/5000, 3000*1023/5000
   }
   EXPECT_EQ(board.stats().adc_events_applied, 2u);
+}
+
+TEST(VBoardTest, InjectedLinkFaultsReachTheFirmwareExactlyAsRecorded) {
+  // Host -> board faults on the way into the emulated UART; uart_echo returns what it got, which
+  // must equal the fault record replayed on the original bytes. Bytes below 0x60 stay below
+  // uart_echo's command range 0xE0.. even with bit 7 flipped; random inserts are off for the
+  // same reason.
+  VBoard board(echo_config());
+  board.start();
+  FaultConfig fc;
+  fc.seed = 99;
+  fc.direction = FaultConfig::Direction::Write;
+  fc.p_drop = fc.p_flip = fc.p_duplicate = 0.01;
+  FaultTransport f(std::make_unique<PtyTransport>(board.pty_path()), fc);
+  ASSERT_EQ(as_text(f.read_bytes(5, 3000ms)), "ECHO\n");
+  std::vector<uint8_t> data = echo_payload(4000, 5);
+  for (auto& b : data) b = static_cast<uint8_t>(b % 0x60);
+  f.write(data);
+  const auto expected = FaultTransport::replay(data, f.events(), true);
+  EXPECT_EQ(f.read_bytes(expected.size(), 5000ms), expected);
+  const FaultCounts c = f.counts();
+  EXPECT_GT(c.byte_faults(), 0u);
+  EXPECT_EQ(board.stats().bytes_to_board, expected.size());
 }
 
 TEST(VBoardTest, ParallelBoardsGetTheirOwnPtys) {
