@@ -21,7 +21,17 @@ namespace {
 
 using namespace std::chrono_literals;
 
+#ifndef HC_UART_ECHO_ELF
+#define HC_UART_ECHO_ELF ""  // tests/cmake/hil.cmake found no avr-gcc
+#endif
 const std::string kEcho = HC_UART_ECHO_ELF;
+
+class VBoardTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (kEcho.empty()) GTEST_SKIP() << "uart_echo.elf not built: avr-gcc missing (tools/setup.sh)";
+  }
+};
 
 VBoardConfig echo_config() {
   VBoardConfig c;
@@ -55,7 +65,7 @@ uint16_t query_adc(PtyTransport& t, uint8_t ch) {
   return static_cast<uint16_t>(r[1] | (r[2] << 8));
 }
 
-TEST(VBoardTest, BootsTheElfAndEchoesBytesThroughItsPty) {
+TEST_F(VBoardTest, BootsTheElfAndEchoesBytesThroughItsPty) {
   VBoard board(echo_config());
   board.start();
   PtyTransport t(board.pty_path());
@@ -69,7 +79,7 @@ TEST(VBoardTest, BootsTheElfAndEchoesBytesThroughItsPty) {
   EXPECT_EQ(st.bytes_dropped_no_client, 0u);
 }
 
-TEST(VBoardTest, ReportsTheBaudRateTheFirmwareSet) {
+TEST_F(VBoardTest, ReportsTheBaudRateTheFirmwareSet) {
   VBoard board(echo_config());
   EXPECT_EQ(board.uart_baud(), 0u);  // before the firmware wrote UBRR0L
   board.start();
@@ -79,7 +89,7 @@ TEST(VBoardTest, ReportsTheBaudRateTheFirmwareSet) {
   EXPECT_EQ(board.uart_baud(), 117647u);
 }
 
-TEST(VBoardTest, HoldsHostBytesUntilTheFirmwareEnablesItsReceiverAndTheFifoHasRoom) {
+TEST_F(VBoardTest, HoldsHostBytesUntilTheFirmwareEnablesItsReceiverAndTheFifoHasRoom) {
   VBoard board(echo_config());
   board.start();
   PtyTransport t(board.pty_path());
@@ -91,7 +101,7 @@ TEST(VBoardTest, HoldsHostBytesUntilTheFirmwareEnablesItsReceiverAndTheFifoHasRo
   EXPECT_EQ(t.read_bytes(payload.size(), 5000ms), payload);
 }
 
-TEST(VBoardTest, AdcReadsInjectedMillivoltsWithSimavrScaling) {
+TEST_F(VBoardTest, AdcReadsInjectedMillivoltsWithSimavrScaling) {
   VBoard board(echo_config());
   board.start();
   PtyTransport t(board.pty_path());
@@ -109,7 +119,7 @@ TEST(VBoardTest, AdcReadsInjectedMillivoltsWithSimavrScaling) {
   }
 }
 
-TEST(VBoardTest, SimavrMillivoltsForACodeConvertBackToThatCode) {
+TEST_F(VBoardTest, SimavrMillivoltsForACodeConvertBackToThatCode) {
   for (uint32_t vref : {5000u, 3300u, 1100u}) {
     for (uint32_t code = 0; code <= 1023; ++code) {
       const uint32_t mv = simavr_mv_for_code(static_cast<uint16_t>(code), vref);
@@ -127,7 +137,7 @@ TEST(VBoardTest, SimavrMillivoltsForACodeConvertBackToThatCode) {
   }
 }
 
-TEST(VBoardTest, EmulatedAdcReturnsExactlyTheCodeChosenThroughSimavrMvForCode) {
+TEST_F(VBoardTest, EmulatedAdcReturnsExactlyTheCodeChosenThroughSimavrMvForCode) {
   VBoard board(echo_config());
   board.start();
   PtyTransport t(board.pty_path());
@@ -138,7 +148,7 @@ TEST(VBoardTest, EmulatedAdcReturnsExactlyTheCodeChosenThroughSimavrMvForCode) {
   }
 }
 
-TEST(VBoardTest, AdcScheduleIsAppliedAtEmulatedCyclesNotWallClock) {
+TEST_F(VBoardTest, AdcScheduleIsAppliedAtEmulatedCyclesNotWallClock) {
   // uart_echo samples ADC0 at 1, 2, ..., 20 ms after reset (+ one conversion). The schedule
   // switches 1000 mV -> 3000 mV at 10.5 ms: samples 0..9 see 1000 mV, 10..19 see 3000 mV,
   // however fast or slow the host runs the emulation.
@@ -159,7 +169,7 @@ TEST(VBoardTest, AdcScheduleIsAppliedAtEmulatedCyclesNotWallClock) {
   EXPECT_EQ(board.stats().adc_events_applied, 2u);
 }
 
-TEST(VBoardTest, InjectedLinkFaultsReachTheFirmwareExactlyAsRecorded) {
+TEST_F(VBoardTest, InjectedLinkFaultsReachTheFirmwareExactlyAsRecorded) {
   // Host -> board faults on the way into the emulated UART; uart_echo returns what it got, which
   // must equal the fault record replayed on the original bytes. Bytes below 0x60 stay below
   // uart_echo's command range 0xE0.. even with bit 7 flipped; random inserts are off for the
@@ -182,7 +192,7 @@ TEST(VBoardTest, InjectedLinkFaultsReachTheFirmwareExactlyAsRecorded) {
   EXPECT_EQ(board.stats().bytes_to_board, expected.size());
 }
 
-TEST(VBoardTest, ParallelBoardsGetTheirOwnPtys) {
+TEST_F(VBoardTest, ParallelBoardsGetTheirOwnPtys) {
   VBoard a(echo_config()), b(echo_config());
   ASSERT_NE(a.pty_path(), b.pty_path());
   a.start();
@@ -197,7 +207,7 @@ TEST(VBoardTest, ParallelBoardsGetTheirOwnPtys) {
   EXPECT_EQ(tb.read_bytes(100, 3000ms), pb);
 }
 
-TEST(VBoardTest, OutputWithoutAClientIsCountedAsDroppedAndResetOnOpenRebootsTheBoard) {
+TEST_F(VBoardTest, OutputWithoutAClientIsCountedAsDroppedAndResetOnOpenRebootsTheBoard) {
   VBoardConfig c;
   c.elf = kEcho;
   c.reset_on_open = true;
@@ -210,7 +220,7 @@ TEST(VBoardTest, OutputWithoutAClientIsCountedAsDroppedAndResetOnOpenRebootsTheB
   EXPECT_EQ(board.stats().resets, 1u);
 }
 
-TEST(VBoardTest, SymlinkPointsAtThePtyAndIsRemovedOnDestruction) {
+TEST_F(VBoardTest, SymlinkPointsAtThePtyAndIsRemovedOnDestruction) {
   const auto dir = std::filesystem::temp_directory_path() /
                    ("hc_vboard_" + std::to_string(::getpid()) + "_link");
   std::filesystem::create_directories(dir);
@@ -230,7 +240,7 @@ TEST(VBoardTest, SymlinkPointsAtThePtyAndIsRemovedOnDestruction) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(VBoardTest, StopsCleanlyAndClientsSeeTheDisconnect) {
+TEST_F(VBoardTest, StopsCleanlyAndClientsSeeTheDisconnect) {
   auto board = std::make_unique<VBoard>(echo_config());
   board->start();
   PtyTransport t(board->pty_path());
@@ -245,7 +255,7 @@ TEST(VBoardTest, StopsCleanlyAndClientsSeeTheDisconnect) {
   EXPECT_THROW(t.read(&b, 1, 1000ms), TransportClosed);
 }
 
-TEST(VBoardTest, StopsAtMaxCycles) {
+TEST_F(VBoardTest, StopsAtMaxCycles) {
   VBoardConfig c;
   c.elf = kEcho;
   c.max_cycles = 160000;  // 10 ms
@@ -257,7 +267,7 @@ TEST(VBoardTest, StopsAtMaxCycles) {
   EXPECT_LT(board.cycles(), 160000u + 8);  // stopped within one instruction
 }
 
-TEST(VBoardTest, RejectsMissingNonElfAndNonAvrFilesWithClearErrors) {
+TEST_F(VBoardTest, RejectsMissingNonElfAndNonAvrFilesWithClearErrors) {
   auto error_of = [](const std::string& elf) {
     VBoardConfig c;
     c.elf = elf;
@@ -278,7 +288,7 @@ TEST(VBoardTest, RejectsMissingNonElfAndNonAvrFilesWithClearErrors) {
   EXPECT_NE(error_of("").find("no firmware ELF"), std::string::npos);
 }
 
-TEST(VBoardTest, AdcChannels8To15WhichSimavrLacksReadTheirOwnMillivolts) {
+TEST_F(VBoardTest, AdcChannels8To15WhichSimavrLacksReadTheirOwnMillivolts) {
   VBoardConfig c = echo_config();
   c.adc_schedule = {AdcEvent{0, 9, 1000}};
   VBoard board(c);
@@ -303,7 +313,7 @@ TEST(VBoardTest, AdcChannels8To15WhichSimavrLacksReadTheirOwnMillivolts) {
   EXPECT_EQ(query(9), 552);  // 2700 mV
 }
 
-TEST(VBoardTest, RefusesAdcChannelsTheAtmega2560DoesNotHave) {
+TEST_F(VBoardTest, RefusesAdcChannelsTheAtmega2560DoesNotHave) {
   VBoard board(echo_config());
   EXPECT_THROW(board.set_adc_mv(16, 1000), VBoardError);
   EXPECT_THROW(board.schedule_adc({AdcEvent{0, 255, 1000}}), VBoardError);
