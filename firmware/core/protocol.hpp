@@ -77,13 +77,17 @@ static const uint8_t kMaxWireFrame = kMaxMessage + 1 + 2;  // COBS code byte + t
 static const uint8_t kBuildIdBytes = 16;
 
 // Handshake after a port open (docs/protocol.md §7): opening a real Mega's port resets it (DTR)
-// and its stk500v2 bootloader listens for about 1-2 s; bytes sent meanwhile delay the
-// application (and "!!!" enters some bootloaders' monitor). So: wait kBootWaitMs, discard the
-// input, send HELLO every kHelloRetryMs with a fresh hello_nonce(), give up after
-// kHandshakeTimeoutMs.
+// and its stk500v2 bootloader listens for about 1 s (0.75-0.8 s measured in simavr); a byte
+// received meanwhile keeps it in the bootloader until 4.5-6 s pass without any byte (and "!!!"
+// among the first 10 bytes enters its monitor). So: wait kBootWaitMs without sending, discard
+// the input, send HELLO every kHelloRetryMs with a fresh hello_nonce() for kHelloBurstMs; if no
+// reply, send nothing for kBootloaderQuietMs (the bootloader times out and starts the
+// application), then HELLO again; give up after kHandshakeTimeoutMs.
 static const uint16_t kBootWaitMs = 1500;
 static const uint16_t kHelloRetryMs = 250;
-static const uint16_t kHandshakeTimeoutMs = 5000;
+static const uint16_t kHelloBurstMs = 1000;
+static const uint16_t kBootloaderQuietMs = 7000;
+static const uint16_t kHandshakeTimeoutMs = 11000;
 // A nonce from any counter with no 0x21 byte ('!'), so that no HELLO frame contains "!!!".
 inline uint32_t hello_nonce(uint32_t counter) {
   uint32_t n = 0;
