@@ -30,3 +30,17 @@ if(HC_SIMAVR_PROTO)
                        PASS_REGULAR_EXPRESSION "protocol_cycles push_total=[0-9]+ push_max=[0-9]+ parse_unpack60=[0-9]+ encode_frame=[0-9]+"
                        FAIL_REGULAR_EXPRESSION "did not decode")
 endif()
+
+# docs/protocol.md §9's Python client is run as written: its own assertion (the ACK example of
+# §8) and a SAMPLES frame made by the C++ encoder (the seed corpus), decoded and re-encoded
+# byte for byte, so the page cannot drift from the codec.
+find_program(HC_PYTHON3_PROTO python3)
+if(HC_PYTHON3_PROTO)
+  add_test(NAME Docs.ProtocolPythonClientMatchesTheCodec
+           COMMAND ${HC_PYTHON3_PROTO} -c
+                   "import re, sys, struct; s = open(sys.argv[1]).read(); exec(re.search('```python.(.*?)```', s, re.S).group(1)); d = open(sys.argv[2], 'rb').read(); (t, q, p), = messages(d); a = int.from_bytes(p[10:], 'little'); assert samples(q, *struct.unpack('<IIB', p[:9]), [(a >> (10 * i)) & 1023 for i in range(p[9])]) == d; print('python client ok')"
+                   ${PROJECT_SOURCE_DIR}/docs/protocol.md
+                   ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/protocol/samples60)
+  set_tests_properties(Docs.ProtocolPythonClientMatchesTheCodec PROPERTIES LABELS unit TIMEOUT 30
+                       PASS_REGULAR_EXPRESSION "python client ok")
+endif()
