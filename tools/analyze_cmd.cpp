@@ -161,6 +161,9 @@ std::vector<std::string> write_track(const std::string& dir, const std::string& 
 
   std::string series = "t_s,x_m,y_m,x_ref_m,y_ref_m,ex_mm,ey_mm,e_mm\n";
   for (size_t i = 0; i < s.n; ++i) {
+    // A blank line where excluded samples leave a hole: gnuplot breaks its lines there (numpy
+    // and pandas skip blank lines).
+    if (i > 0 && t.index[i] != t.index[i - 1] + 1) series += "\n";
     series += num(t.t_s[i]) + "," + num(t.x_m[i]) + "," + num(t.y_m[i]) + "," + num(t.x_ref_m[i]) +
               "," + num(t.y_ref_m[i]) + "," + num(1e3 * s.ex[i]) + "," + num(1e3 * s.ey[i]) + "," +
               num(1e3 * s.e[i]) + "\n";
