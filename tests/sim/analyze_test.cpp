@@ -432,7 +432,14 @@ TEST(AnalyzeTest, SummaryOfAGeneratedVectorSetHasTheExpectedFieldsAndCounts) {
   const sim::FirmwareSetup fw = sim::firmware_setup_from_json(set.manifest().at("firmware"), "m");
   const sim::Analysis a =
       sim::analyze_vector_set(frames, truth, fw, -1, sim::AnalyzeOptions(), dir.string());
+  // What --calibration does, with the set's own configuration: the recomputed frames are
+  // frames.csv, row for row, so a re-run's analysis differs only by its coefficients.
+  const auto rows = sim::recompute_frames(fw.config, set.load("adc"), frames);
   fs::remove_all(root);
+  ASSERT_EQ(rows.size(), frames.rows());
+  for (size_t r = 0; r < rows.size(); ++r)
+    for (size_t c = 0; c < frames.columns.size(); ++c)
+      ASSERT_EQ(rows[r][c], frames.at(r, c)) << "row " << r << " column " << frames.columns[c];
   EXPECT_EQ(frames.rows(), 50u);  // 0.5 s at 100 Hz
   // Carrier 1 has no LED: every frame flagged, so it is skipped with its counts.
   ASSERT_EQ(a.tracks.size(), 1u);
