@@ -5,6 +5,7 @@
 #include <map>
 
 #include "dsp/estimator_ref.hpp"
+#include "sim/calibrate.hpp"
 #include "sim/eq1_fit.hpp"
 #include "sim/scenario.hpp"
 
@@ -199,8 +200,13 @@ FirmwareSetup firmware_setup(const Scenario& s) {
                   p.geometric_half_angle_deg);
     f.calibration_source = buf;
   } else {
-    (void)p.calibration_path;
-    throw ScenarioError(s.name + ": firmware.calibration files are not read by this build yet");
+    try {
+      const CalibrationFile cal = load_calibration_file(p.calibration_path);
+      apply_calibration(cal, c);
+    } catch (const CalibrationError& e) {
+      throw ScenarioError(s.name + ": firmware.calibration: " + e.what());
+    }
+    f.calibration_source = p.calibration;
   }
   uint8_t bad = 0;
   const uint8_t rc = fw::check_config(c, &bad);

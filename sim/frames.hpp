@@ -6,7 +6,9 @@
 // frames.csv columns (docs/vectors.md):
 //   frame, heading_turns                         inputs: heading given to Eq. 19 (Q0.32 turns,
 //                                                 from the truth heading: motion capture)
-//   c<k>_locked                                  input: carrier k's PLL lock flag (pll.csv)
+//   c<k>_locked                                  input: carrier k's PLL was locked over the
+//                                                 whole frame (pll.csv's locked at the end of
+//                                                 the previous frame and of this one)
 //   c<k>_flags, c<k>_s_phi_q29, c<k>_s_psi_q29,  outputs of fw::process_frame for carrier k
 //   c<k>_xs_um, c<k>_ys_um, c<k>_x_um, c<k>_y_um
 // for k = 0, 1, in that order (c0_locked, c0_flags, ..., c0_y_um, c1_locked, ...).

@@ -72,6 +72,21 @@ void frame_rows(const Chain& chain, const ChainFrame& f, FrameRows& r) {
   for (uint64_t x : d) r.digests.push_back(static_cast<int64_t>(x));
 }
 
+// The firmware's lock input for a frame: the PLL was locked over the whole frame, i.e. at the
+// end of the previous frame and at the end of this one. The frame in which the PLL acquires lock
+// was sampled while the lock-ins were still settling, so it is flagged unlocked.
+struct FrameLock {
+  bool prev[kNumCarriers] = {false, false};
+  bool now[kNumCarriers] = {false, false};
+  const bool* update(const bool* locked_at_end) {
+    for (int c = 0; c < kNumCarriers; ++c) {
+      now[c] = prev[c] && locked_at_end[c];
+      prev[c] = locked_at_end[c];
+    }
+    return now;
+  }
+};
+
 uint64_t frames_of(double duration_s) {
   return static_cast<uint64_t>(std::llround(duration_s * 100.0));
 }
@@ -110,6 +125,7 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
   uint64_t locked[kNumCarriers] = {0, 0};
   ChainFrame f;
   FrameRows rows;
+  FrameLock lock;
   for (uint64_t k = 0; k < frames; ++k) {
     chain.run_frame(src, f);
     frame_rows(chain, f, rows);
@@ -121,8 +137,8 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
     truth.row({static_cast<int64_t>(k), t.t_us, t.x_um, t.y_um, t.z_um, t.heading_urad, t.roll_urad,
                t.pitch_urad});
     // The firmware core on this frame's codes, with the truth heading (motion capture).
-    frames_out.row(frame_row(fws.config, static_cast<int64_t>(k), f.conversions, f.locked,
-                             heading_turns_from_urad(t.heading_urad)));
+    frames_out.row(frame_row(fws.config, static_cast<int64_t>(k), f.conversions,
+                             lock.update(f.locked), heading_turns_from_urad(t.heading_urad)));
     sum.conversions += f.conversions.size();
     for (int c = 0; c < kNumCarriers; ++c) {
       locked[c] += f.locked[c] ? 1 : 0;
@@ -305,6 +321,7 @@ VerifyReport verify_vector_set(const std::string& dir, const Progress& progress)
     };
     ChainFrame f;
     FrameRows rows;
+    FrameLock lock;
     for (uint64_t k = 0; k < frames; ++k) {
       chain.run_frame(src, f);
       frame_rows(chain, f, rows);
@@ -322,7 +339,8 @@ VerifyReport verify_vector_set(const std::string& dir, const Progress& progress)
         }
       }
       c_dig.add(rows.digests);
-      c_frames.add(frame_row(fws.config, static_cast<int64_t>(k), f.conversions, f.locked,
+      c_frames.add(frame_row(fws.config, static_cast<int64_t>(k), f.conversions,
+                             lock.update(f.locked),
                              heading_turns_from_urad(truth.at(k, t_heading))));
       if (progress && ((k + 1) % 50 == 0 || k + 1 == frames)) progress(k + 1, frames);
     }
