@@ -228,12 +228,18 @@ inline int32_t square_q29(int32_t s) {
   return static_cast<int32_t>(fx::shr_round(fx::mul32x32(s, s), kRatioFracBits));
 }
 
-// Eq. 1 for one axis: r in Q.29 (int64, |r| < 5 2^36), from S_phi, S_psi in Q2.29.
-inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi) {
-  const int64_t acc = fx::mul32x32(a.a1, square_q29(s_phi)) + fx::mul32x32(a.a2, s_phi) +
-                      fx::mul32x32(a.a3, square_q29(s_psi)) + fx::mul32x32(a.a4, s_psi) +
+// Eq. 1 for one axis: r in Q.29 (int64, |r| < 5 2^36), from S_phi, S_psi in Q2.29 and their
+// squares (square_q29; computed once per carrier, shared by both axes).
+inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi, int32_t s_phi2,
+                       int32_t s_psi2) {
+  const int64_t acc = fx::mul32x32(a.a1, s_phi2) + fx::mul32x32(a.a2, s_phi) +
+                      fx::mul32x32(a.a3, s_psi2) + fx::mul32x32(a.a4, s_psi) +
                       fx::mul32x32(a.b, kRatioOne);  // Q.53, |acc| <= 5 2^60
   return fx::shr_round(acc, kCoeffFracBits);
+}
+
+inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi) {
+  return eq1_q29(a, s_phi, s_psi, square_q29(s_phi), square_q29(s_psi));
 }
 
 // Offset in um from -offset/Z = r: round_half_up(-r * Z / 2^29); *overflow set on saturation.
@@ -253,16 +259,18 @@ inline int32_t sin_q30(uint32_t turns) {
   const uint32_t quadrant = turns >> 30;
   uint32_t frac = turns & UINT32_C(0x3FFFFFFF);
   if (quadrant & 1u) frac = UINT32_C(0x40000000) - frac;  // sin(pi - x) = sin(x)
-  const int64_t u = static_cast<int64_t>(frac);
-  const int64_t u2 = fx::shr_round(u * u, 30);
-  int64_t p = INT64_C(61);
-  p = INT64_C(-3864) + fx::shr_round(p * u2, 30);
-  p = INT64_C(172272) + fx::shr_round(p * u2, 30);
-  p = INT64_C(-5026995) + fx::shr_round(p * u2, 30);
-  p = INT64_C(85569306) + fx::shr_round(p * u2, 30);
-  p = INT64_C(-693598668) + fx::shr_round(p * u2, 30);
-  p = INT64_C(1686629713) + fx::shr_round(p * u2, 30);
-  p = fx::shr_round(p * u, 30);
+  // Every operand fits int32 (u, u2 <= 2^30, |p| < 2^31 at every step), so the products are
+  // 32 x 32 -> 64 (fx::mul32x32), the cheap multiply on the AVR.
+  const int32_t u = static_cast<int32_t>(frac);
+  const int32_t u2 = static_cast<int32_t>(fx::shr_round(fx::mul32x32(u, u), 30));
+  int32_t p = INT32_C(61);
+  p = INT32_C(-3864) + static_cast<int32_t>(fx::shr_round(fx::mul32x32(p, u2), 30));
+  p = INT32_C(172272) + static_cast<int32_t>(fx::shr_round(fx::mul32x32(p, u2), 30));
+  p = INT32_C(-5026995) + static_cast<int32_t>(fx::shr_round(fx::mul32x32(p, u2), 30));
+  p = INT32_C(85569306) + static_cast<int32_t>(fx::shr_round(fx::mul32x32(p, u2), 30));
+  p = INT32_C(-693598668) + static_cast<int32_t>(fx::shr_round(fx::mul32x32(p, u2), 30));
+  p = INT32_C(1686629713) + static_cast<int32_t>(fx::shr_round(fx::mul32x32(p, u2), 30));
+  p = static_cast<int32_t>(fx::shr_round(fx::mul32x32(p, u), 30));
   if (p > kTrigOne) p = kTrigOne;
   if (p < 0) p = 0;
   const int32_t s = static_cast<int32_t>(p);
@@ -273,16 +281,32 @@ inline int32_t cos_q30(uint32_t turns) {
   return sin_q30(turns + UINT32_C(0x40000000));
 }
 
+// The heading's cosine and sine, Q2.30: computed once per frame, shared by the carriers.
+struct HeadingTrig {
+  int32_t c, s;
+};
+inline HeadingTrig heading_trig(uint32_t heading_turns) {
+  HeadingTrig t;
+  t.c = cos_q30(heading_turns);
+  t.s = sin_q30(heading_turns);
+  return t;
+}
+
 // Eq. 19: (x, y) = R(psi) (x_s, y_s), Q30 trig, um in and out, round half up, saturated.
-inline void rotate_um(int32_t xs, int32_t ys, uint32_t heading_turns, int32_t* x, int32_t* y,
+inline void rotate_um(int32_t xs, int32_t ys, const HeadingTrig& t, int32_t* x, int32_t* y,
                       bool* overflow) {
-  const int32_t c = cos_q30(heading_turns);
-  const int32_t s = sin_q30(heading_turns);
+  const int32_t c = t.c;
+  const int32_t s = t.s;
   const int64_t xr = fx::shr_round(fx::mul32x32(c, xs) - fx::mul32x32(s, ys), kTrigFracBits);
   const int64_t yr = fx::shr_round(fx::mul32x32(s, xs) + fx::mul32x32(c, ys), kTrigFracBits);
   *x = fx::sat32(xr);
   *y = fx::sat32(yr);
   if (*x != xr || *y != yr) *overflow = true;
+}
+
+inline void rotate_um(int32_t xs, int32_t ys, uint32_t heading_turns, int32_t* x, int32_t* y,
+                      bool* overflow) {
+  rotate_um(xs, ys, heading_trig(heading_turns), x, y, overflow);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -306,7 +330,7 @@ struct FrameOutput {
 
 // One carrier of one frame.
 inline void process_carrier(const PipelineConfig& cfg, const FrameAccumulator& acc, uint8_t carrier,
-                            bool locked, uint32_t heading_turns, CarrierOutput& out) {
+                            bool locked, const HeadingTrig& heading, CarrierOutput& out) {
   const uint8_t base = static_cast<uint8_t>(kPhotodiodes * carrier);
   const uint32_t sl = acc.sum[base + kPhL];
   const uint32_t sr = acc.sum[base + kPhR];
@@ -328,12 +352,14 @@ inline void process_carrier(const PipelineConfig& cfg, const FrameAccumulator& a
   out.s_phi_q29 = ratio_q29(n_phi, d_phi);
   out.s_psi_q29 = ratio_q29(n_psi, d_psi);
   const CarrierCalibration& cal = cfg.cal[carrier];
-  out.r_phi_q29 = eq1_q29(cal.phi, out.s_phi_q29, out.s_psi_q29);
-  out.r_psi_q29 = eq1_q29(cal.psi, out.s_phi_q29, out.s_psi_q29);
+  const int32_t s_phi2 = square_q29(out.s_phi_q29);
+  const int32_t s_psi2 = square_q29(out.s_psi_q29);
+  out.r_phi_q29 = eq1_q29(cal.phi, out.s_phi_q29, out.s_psi_q29, s_phi2, s_psi2);
+  out.r_psi_q29 = eq1_q29(cal.psi, out.s_phi_q29, out.s_psi_q29, s_phi2, s_psi2);
   bool overflow = false;
   out.xs_um = offset_um(out.r_phi_q29, cfg.z_um, &overflow);
   out.ys_um = offset_um(out.r_psi_q29, cfg.z_um, &overflow);
-  rotate_um(out.xs_um, out.ys_um, heading_turns, &out.x_um, &out.y_um, &overflow);
+  rotate_um(out.xs_um, out.ys_um, heading, &out.x_um, &out.y_um, &overflow);
   if (overflow) flags |= kFlagOverflow;
   out.flags = flags;
 }
@@ -342,8 +368,9 @@ inline void process_carrier(const PipelineConfig& cfg, const FrameAccumulator& a
 // heading (Q0.32 turns).
 inline void process_frame(const PipelineConfig& cfg, const FrameAccumulator& acc,
                           const bool* locked, uint32_t heading_turns, FrameOutput& out) {
+  const HeadingTrig trig = heading_trig(heading_turns);  // once per frame: 2 x 4.1k AVR cycles
   for (uint8_t k = 0; k < kCarriers; ++k) {
-    process_carrier(cfg, acc, k, locked[k], heading_turns, out.carrier[k]);
+    process_carrier(cfg, acc, k, locked[k], trig, out.carrier[k]);
   }
 }
 
