@@ -108,15 +108,26 @@ Positions voltage_positions(const Run& r, int k) {
   return p;
 }
 
-// Eq. 1 on the exact photocurrents at the frame's centre (no chain at all).
-Positions exact_positions(const Run& r, int k) {
+// Eq. 1 on the exact photocurrents at the frame's centre (no chain at all); with `inversion`,
+// the exact inversion of difference over sum for cosine sensitivity instead of Eq. 1.
+Positions exact_positions(const Run& r, int k, bool inversion = false) {
   Positions p;
   const World w(r.scenario.world, r.scenario.duration_s);
   const size_t cf = frames_col(k, "flags");
   for (size_t f = 0; f < r.frames.rows(); ++f) {
     const Pose pose = w.pose_at((static_cast<double>(f) + 0.5) / 100.0);
     const auto i = led_photocurrents(pose, r.scenario.world.led[k], r.scenario.world.sensor);
-    add_estimate(p, r, k, f, i[0], i[1], i[2], r.frames.at(f, cf) == 0);
+    if (!inversion) {
+      add_estimate(p, r, k, f, i[0], i[1], i[2], r.frames.at(f, cf) == 0);
+      continue;
+    }
+    const est::Ratios off = est::offset_ratios_from_direction(
+        est::direction_from_ratios(est::ratios_from_sums(i[0], i[1], i[2])));
+    double x = 0, y = 0;
+    est::rotate(-off.s_phi * r.fw.config.z_um, -off.s_psi * r.fw.config.z_um, pose.yaw, &x, &y);
+    p.valid.push_back(r.frames.at(f, cf) == 0);
+    p.x.push_back((static_cast<double>(r.fw.led_xy_um[k][0]) + x) * 1e-6);
+    p.y.push_back((static_cast<double>(r.fw.led_xy_um[k][1]) + y) * 1e-6);
   }
   return p;
 }
@@ -229,6 +240,12 @@ BudgetReport error_budget(const std::string& path, const BudgetOptions& o,
   rep.terms.push_back(paired("calibration model",
                              "Eq. 1 on the exact photocurrent ratios minus the truth", ideal_exact,
                              truth_positions(ideal)));
+  BudgetTerm inv = paired("exact inversion",
+                          "for comparison, not a source: the exact cosine-geometry inversion "
+                          "instead of Eq. 1, on the exact photocurrents, minus the truth",
+                          exact_positions(ideal, k, true), truth_positions(ideal));
+  inv.in_rss = false;
+  rep.terms.push_back(inv);
   rep.terms.push_back(paired("demodulator dynamics",
                              "Eq. 1 on the lock-in voltages minus on the exact photocurrents",
                              ideal_volt, ideal_exact));

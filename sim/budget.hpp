@@ -9,6 +9,10 @@
 //                      light dark, ADC noise 0, no vibration, the other carrier's LED unlit.
 //   calibration model  Eq. 1 (the set's calibration, in double) on the exact noise-free
 //                      photocurrent ratios at the frame's centre, minus the truth.
+//   exact inversion    (for comparison, not in the RSS) the exact inversion of difference over
+//                      sum for cosine sensitivity (est::direction_from_ratios) in place of Eq. 1,
+//                      on the same exact photocurrents: how much of the model error is the
+//                      quadratic's, and how much the sensitivity's departure from a cosine.
 //   demodulator        Eq. 1 on the ratios of the ideal run's lock-in voltages (lockin.csv,
 //                      before the ADC), minus the same on the exact photocurrents: the lock-in's
 //                      low-pass lag and ripple, the AC coupling, finite settling.

@@ -12,6 +12,8 @@ packages=(
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libssl-dev
   # AVR firmware and the virtual board
   gcc-avr avr-libc avrdude simavr libsimavr-dev libsimavrparts1 libelf-dev
+  # the Mega's stk500v2 bootloader, so the virtual board can be flashed with avrdude
+  arduino-core-avr
   # plots and the analog oracle
   gnuplot-nox ngspice
   # vector sets are checked to load with numpy alone

@@ -52,13 +52,12 @@ TEST_F(BudgetTest, EverySourceIsListedOnceAndTheSumsComeLast) {
   sim::BudgetOptions o;
   o.work_dir = (dir_ / "runs").string();
   const sim::BudgetReport r = sim::error_budget(path_, o);
-  const std::vector<std::string> want = {"calibration model", "demodulator dynamics",
-                                         "ADC quantization",  "shot noise",
-                                         "TIA noise",         "ADC noise",
-                                         "ambient light",     "carrier crosstalk",
-                                         "PLL phase jitter",  "sensor tilt",
-                                         "height error",      "root-sum-square",
-                                         "full simulation"};
+  const std::vector<std::string> want = {
+      "calibration model", "exact inversion", "demodulator dynamics",
+      "ADC quantization",  "shot noise",      "TIA noise",
+      "ADC noise",         "ambient light",   "carrier crosstalk",
+      "PLL phase jitter",  "sensor tilt",     "height error",
+      "root-sum-square",   "full simulation"};
   ASSERT_EQ(r.terms.size(), want.size());
   for (size_t i = 0; i < want.size(); ++i) EXPECT_EQ(r.terms[i].source, want[i]);
   EXPECT_EQ(r.scenario, "budget_static");
