@@ -83,7 +83,14 @@ int main(int argc, char** argv) {
   std::vector<std::pair<CLI::App*, hc::tools::Runner>> extra;
   for (const auto& c : reg) extra.push_back(c.setup(app));
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version exit 0; a bad option or value is bad input: exit 2, as every
+    // command's own input errors do (CLI11's own codes, 105 and up, would collide with nothing
+    // a script expects).
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   try {
     for (const auto& [sub, run] : extra) {
       if (sub->parsed()) return run();
