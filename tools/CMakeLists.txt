@@ -5,3 +5,8 @@ target_link_libraries(hypercube PRIVATE hc_dsp hc_sim CLI11::CLI11 nlohmann_json
 if(TARGET hc_hil)
   target_link_libraries(hypercube PRIVATE hc_hil)
 endif()
+# The chain's digests alone (tools/test.sh's determinism check across compilers and -O levels).
+add_executable(hc_digest ${CMAKE_CURRENT_SOURCE_DIR}/digest.cpp
+                         ${CMAKE_CURRENT_SOURCE_DIR}/digest_main/digest_main.cpp)
+target_include_directories(hc_digest PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(hc_digest PRIVATE hc_dsp hc_warnings)

@@ -21,10 +21,11 @@ for preset in default clang; do
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O3 -DNDEBUG" >/dev/null
   cmake --build "build/ci-$preset" -j "$jobs"
 done
+# The -O0 builds only make hc_digest (the chain and its digests), not the whole project.
 for preset in debug clang-debug; do
-  echo "== configure + build (hypercube only): $preset"
+  echo "== configure + build (hc_digest only): $preset"
   cmake --preset "$preset" -B "build/ci-$preset" -DBUILD_TESTING=OFF -DCMAKE_CXX_FLAGS_DEBUG="-O0" >/dev/null
-  cmake --build "build/ci-$preset" -j "$jobs" --target hypercube
+  cmake --build "build/ci-$preset" -j "$jobs" --target hc_digest
 done
 
 status=0
@@ -37,7 +38,7 @@ done
 echo "== determinism: chain digests across compilers and optimisation levels"
 ref=""
 for preset in default debug clang clang-debug; do
-  d=$("build/ci-$preset/tools/hypercube" digest)
+  d=$("build/ci-$preset/tools/hc_digest")
   echo "$d" | sed "s/^/  $preset: /"
   if [ -z "$ref" ]; then ref="$d"; elif [ "$d" != "$ref" ]; then
     echo "determinism: build/ci-$preset differs from build/ci-default" >&2
