@@ -9,6 +9,12 @@ if(TARGET hc_hil)
   file(GLOB HC_HIL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hil/*_test.cpp)
   list(APPEND HC_UNIT_TESTS ${HC_HIL_TESTS})
 endif()
+# HC_BUILD_UNIT_TESTS=OFF leaves them out (tools/test.sh's clang++ build, which runs the vector suite,
+# the fuzzers and the other groups below: compile time).
+option(HC_BUILD_UNIT_TESTS "Build and register the GoogleTest unit tests" ON)
+if(NOT HC_BUILD_UNIT_TESTS)
+  set(HC_UNIT_TESTS "")
+endif()
 foreach(src IN LISTS HC_UNIT_TESTS)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -16,6 +22,9 @@ foreach(src IN LISTS HC_UNIT_TESTS)
   if(TARGET hc_hil)
     target_link_libraries(${name} PRIVATE hc_hil)
   endif()
+  # The test code itself at -O1 (a quarter less compile time than -O3); the code under test is
+  # in the libraries, built as the preset says.
+  target_compile_options(${name} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endforeach()

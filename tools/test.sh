@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up a fresh Debian 12 machine (as root), builds and runs every test that CI runs:
-#   the g++ build's full CTest suite, the clang++ build's full CTest suite, and the determinism
+#   the g++ build's full CTest suite, the clang++ build's suite without the unit tests, and the
+#   determinism
 #   check (the chain's output digests from g++ -O3, g++ -O0, clang++ -O3 and clang++ -O0 agree).
 # Long soak and benchmark runs are not part of it (see README, "Benchmarks").
 set -euo pipefail
@@ -15,9 +16,14 @@ fi
 jobs=$(nproc)
 # CI builds skip the benchmarks and debug info (compile time); the code is the same.
 # Their own build folders (build/ci-<preset>), so the developer presets keep their settings.
+# The clang++ build leaves out the GoogleTest unit tests (the g++ build runs them): it builds the
+# libraries and tools with clang++'s warnings and runs the vector suite, the fuzzers and the
+# accuracy, command-line, firmware and HIL checks.
 for preset in default clang; do
   echo "== configure + build: $preset"
-  cmake --preset "$preset" -B "build/ci-$preset" -DHC_BUILD_BENCH=OFF \
+  unit=ON
+  [ "$preset" = clang ] && unit=OFF
+  cmake --preset "$preset" -B "build/ci-$preset" -DHC_BUILD_BENCH=OFF -DHC_BUILD_UNIT_TESTS=$unit \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O3 -DNDEBUG" >/dev/null
   cmake --build "build/ci-$preset" -j "$jobs"
 done
