@@ -8,6 +8,8 @@
 #include <numeric>
 #include <sstream>
 
+#include "sim/text_fields.hpp"
+
 namespace hc::sim {
 
 namespace {
@@ -19,25 +21,6 @@ std::string fmt_g(double v) {
   s.precision(10);
   s << v;
   return s.str();
-}
-
-std::string trim(const std::string& s) {
-  size_t a = 0, b = s.size();
-  while (a < b && (s[a] == ' ' || s[a] == '\t' || s[a] == '\r')) ++a;
-  while (b > a && (s[b - 1] == ' ' || s[b - 1] == '\t' || s[b - 1] == '\r')) --b;
-  return s.substr(a, b - a);
-}
-
-std::vector<std::string> split_commas(const std::string& line) {
-  std::vector<std::string> f;
-  size_t start = 0;
-  for (;;) {
-    const size_t c = line.find(',', start);
-    f.push_back(trim(line.substr(start, c == std::string::npos ? std::string::npos : c - start)));
-    if (c == std::string::npos) break;
-    start = c + 1;
-  }
-  return f;
 }
 
 // A decimal number (optional sign, digits, fraction, exponent) or NaN/inf (reported as such).
@@ -137,10 +120,10 @@ Track parse_recorded_run(const std::string& text, const std::string& origin,
   std::istringstream in(text);
   for (std::string raw; std::getline(in, raw);) {
     ++line_no;
-    const std::string line = trim(raw);
+    const std::string line = trim_field(raw);
     if (line.empty() || line[0] == '#') continue;
     const std::string where = origin + ":" + std::to_string(line_no);
-    std::vector<std::string> f = split_commas(line);
+    std::vector<std::string> f = split_fields(line);
     if (header.empty()) {
       header = f;
       header_line = line_no;

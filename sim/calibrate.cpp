@@ -12,6 +12,7 @@
 
 #include "dsp/estimator_ref.hpp"
 #include "sim/frames.hpp"
+#include "sim/text_fields.hpp"
 #include "sim/vector_set.hpp"
 
 namespace hc::sim {
@@ -26,25 +27,6 @@ std::string num(double v) {
   char b[64];
   std::snprintf(b, sizeof b, "%.17g", v);
   return b;
-}
-
-std::string trim(const std::string& s) {
-  size_t a = 0, b = s.size();
-  while (a < b && (s[a] == ' ' || s[a] == '\t')) ++a;
-  while (b > a && (s[b - 1] == ' ' || s[b - 1] == '\t')) --b;
-  return s.substr(a, b - a);
-}
-
-std::vector<std::string> split_fields(const std::string& line) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  for (;;) {
-    const size_t p = line.find(',', start);
-    out.push_back(trim(line.substr(start, p == std::string::npos ? std::string::npos : p - start)));
-    if (p == std::string::npos) break;
-    start = p + 1;
-  }
-  return out;
 }
 
 // Whole-field decimal number (from_chars: locale-independent); nullopt if not a number.
@@ -146,7 +128,7 @@ CalInput parse_recorded_csv(const std::string& text, const std::string& origin,
     ++lineno;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (lineno == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // UTF-8 BOM
-    const std::string t = trim(line);
+    const std::string t = trim_field(line);
     if (t.empty() || t[0] == '#') continue;
     const std::string where = origin + ":" + std::to_string(lineno);
     if (header.empty()) {

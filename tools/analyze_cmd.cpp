@@ -121,28 +121,6 @@ void print_table(const sim::Analysis& a) {
   }
 }
 
-// gnuplot with the SVG terminal, as gnuplot_png does with pngcairo: script beside the plot,
-// time-limited, rendered to a temporary name and renamed.
-std::string gnuplot_svg(const std::string& svg, const std::string& script) {
-  const std::string gp = svg + ".gp";
-  const std::string tmp = svg + ".tmp.svg";
-  write_file_atomic(gp,
-                    "set terminal svg size 1000,700 dynamic enhanced font 'DejaVu Sans,10' "
-                    "background '#ffffff'\nset output '" +
-                        tmp + "'\n" + script + "\nunset output\n");
-  const std::string cmd = "timeout 30 gnuplot '" + gp + "' 2>'" + svg + ".log'";
-  const int rc = std::system(cmd.c_str());
-  std::error_code ec;
-  if (rc != 0 || !fs::exists(tmp)) {
-    fs::remove(tmp, ec);
-    return "gnuplot failed on " + gp + " (see " + svg + ".log); install it with tools/setup.sh";
-  }
-  fs::rename(tmp, svg, ec);
-  if (ec) return "cannot rename " + tmp + " to " + svg;
-  fs::remove(svg + ".log", ec);
-  return "";
-}
-
 std::string num(double v) {
   std::ostringstream s;
   s.precision(12);

@@ -13,6 +13,8 @@ void write_file_atomic(const std::string& path, const std::string& text);
 // Runs gnuplot on `script` (written next to `png` as png + ".gp"), time-limited to 30 s.
 // Returns an empty string on success, else a message saying what failed and what to do.
 std::string gnuplot_png(const std::string& png, const std::string& script);
+// The same with gnuplot's SVG terminal.
+std::string gnuplot_svg(const std::string& svg, const std::string& script);
 
 }  // namespace hc::tools
 

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Sets up a fresh Debian 12 machine (as root), builds and runs every test that CI runs:
 #   the g++ build's full CTest suite, the clang++ build's suite without the unit tests, and the
-#   determinism
-#   check (the chain's output digests from g++ -O3, g++ -O0, clang++ -O3 and clang++ -O0 agree).
+#   determinism check (the chain's output digests from g++ -O3, g++ -O0, clang++ -O3 and
+#   clang++ -O0 agree).
 # Long soak and benchmark runs are not part of it (see README, "Benchmarks").
 set -euo pipefail
 cd "$(dirname "$0")/.."
