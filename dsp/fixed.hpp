@@ -11,6 +11,8 @@
 //   a negative value as floor; g++/clang++/avr-g++ document the same; other compilers get a
 //   portable formula).
 // * Saturation is explicit: `sat32`/`sat16` clamp a wide value into range, never wrap.
+// * On the AVR, mul32x32 is inline assembly (hardware MUL) instead of the library call; it
+//   returns the same integer as the generic expression (mul32x32_generic) for every operand.
 // * No floating point, no libm: everything here is bit-exact on g++, clang++ and avr-g++ 5.4
 //   (gnu++11, no C++ standard library), at any optimisation level.
 #ifndef HC_DSP_FIXED_HPP
@@ -69,7 +71,132 @@ inline int64_t shr_round(int64_t x, unsigned n) {
 }
 
 // Widening multiplies.
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+// AVR: avr-gcc 5.4 calls libgcc's __mulsidi3 (a call through __umulsidi3_helper, four 16 x 16
+// __umulhisi3 calls and 64-bit adds in fixed registers); this is the same product from the
+// hardware MUL inline, schoolbook on bytes (the byte-column scheme of Atmel's AVR201 note on the
+// hardware multiplier, widened to 4 x 4 bytes): the four diagonal products a_i b_i fill the
+// result by MOVW without adds, the other twelve are added at byte i + j with the carry run to
+// the top. That is the unsigned product of the bit patterns; the signed one follows mod 2^64 by
+// subtracting b 2^32 when a < 0 and a 2^32 when b < 0. r1 (__zero_reg__) is cleared before the
+// asm ends. Checked against mul32x32_generic on edge and pseudo-random operands by
+// tests/avr/fixed_avr_check.cpp in simavr (CTest AvrRun.FixedAvrPathsMatchGenericInSimavr).
 inline int64_t mul32x32(int32_t a, int32_t b) {
+  // The product is built in r18..r25, where avr-gcc returns and passes a 64-bit value (so no
+  // moves), bytes p0..p7 = r18..r25; the asm names them directly (avr-gcc's operand modifiers
+  // reach only the first four bytes of an operand).
+  register uint64_t p __asm__("r18");
+  uint8_t z;
+  __asm__(
+      "clr %[z]\n\t"
+      "mul %A[a], %A[b]\n\t"
+      "movw r18, r0\n\t"
+      "mul %B[a], %B[b]\n\t"
+      "movw r20, r0\n\t"
+      "mul %C[a], %C[b]\n\t"
+      "movw r22, r0\n\t"
+      "mul %D[a], %D[b]\n\t"
+      "movw r24, r0\n\t"
+      "mul %A[a], %B[b]\n\t"
+      "add r19, r0\n\t"
+      "adc r20, r1\n\t"
+      "adc r21, %[z]\n\t"
+      "adc r22, %[z]\n\t"
+      "adc r23, %[z]\n\t"
+      "adc r24, %[z]\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %B[a], %A[b]\n\t"
+      "add r19, r0\n\t"
+      "adc r20, r1\n\t"
+      "adc r21, %[z]\n\t"
+      "adc r22, %[z]\n\t"
+      "adc r23, %[z]\n\t"
+      "adc r24, %[z]\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %A[a], %C[b]\n\t"
+      "add r20, r0\n\t"
+      "adc r21, r1\n\t"
+      "adc r22, %[z]\n\t"
+      "adc r23, %[z]\n\t"
+      "adc r24, %[z]\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %C[a], %A[b]\n\t"
+      "add r20, r0\n\t"
+      "adc r21, r1\n\t"
+      "adc r22, %[z]\n\t"
+      "adc r23, %[z]\n\t"
+      "adc r24, %[z]\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %A[a], %D[b]\n\t"
+      "add r21, r0\n\t"
+      "adc r22, r1\n\t"
+      "adc r23, %[z]\n\t"
+      "adc r24, %[z]\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %D[a], %A[b]\n\t"
+      "add r21, r0\n\t"
+      "adc r22, r1\n\t"
+      "adc r23, %[z]\n\t"
+      "adc r24, %[z]\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %B[a], %C[b]\n\t"
+      "add r21, r0\n\t"
+      "adc r22, r1\n\t"
+      "adc r23, %[z]\n\t"
+      "adc r24, %[z]\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %C[a], %B[b]\n\t"
+      "add r21, r0\n\t"
+      "adc r22, r1\n\t"
+      "adc r23, %[z]\n\t"
+      "adc r24, %[z]\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %B[a], %D[b]\n\t"
+      "add r22, r0\n\t"
+      "adc r23, r1\n\t"
+      "adc r24, %[z]\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %D[a], %B[b]\n\t"
+      "add r22, r0\n\t"
+      "adc r23, r1\n\t"
+      "adc r24, %[z]\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %C[a], %D[b]\n\t"
+      "add r23, r0\n\t"
+      "adc r24, r1\n\t"
+      "adc r25, %[z]\n\t"
+      "mul %D[a], %C[b]\n\t"
+      "add r23, r0\n\t"
+      "adc r24, r1\n\t"
+      "adc r25, %[z]\n\t"
+      "clr r1\n\t"
+      // a < 0: subtract b 2^32; b < 0: subtract a 2^32
+      "sbrs %D[a], 7\n\t"
+      "rjmp 1f\n\t"
+      "sub r22, %A[b]\n\t"
+      "sbc r23, %B[b]\n\t"
+      "sbc r24, %C[b]\n\t"
+      "sbc r25, %D[b]\n\t"
+      "1:\n\t"
+      "sbrs %D[b], 7\n\t"
+      "rjmp 2f\n\t"
+      "sub r22, %A[a]\n\t"
+      "sbc r23, %B[a]\n\t"
+      "sbc r24, %C[a]\n\t"
+      "sbc r25, %D[a]\n\t"
+      "2:"
+      : "=&r"(p), [z] "=&d"(z)
+      : [a] "r"(a), [b] "r"(b)
+      : "r0");
+  return static_cast<int64_t>(p);
+}
+#else
+inline int64_t mul32x32(int32_t a, int32_t b) {
+  return static_cast<int64_t>(a) * static_cast<int64_t>(b);
+}
+#endif
+// The generic expression, on every target: the reference the AVR paths are checked against.
+inline int64_t mul32x32_generic(int32_t a, int32_t b) {
   return static_cast<int64_t>(a) * static_cast<int64_t>(b);
 }
 inline int32_t mul16x16(int16_t a, int16_t b) {

@@ -1,0 +1,178 @@
+// AVR-only fast paths of dsp/fixed.hpp against the generic C expressions, run in simavr
+// (tests/cmake/fwperf.cmake): every AVR-specific routine must give the very integers of the
+// host path. Edge operands (0, +-1, powers of two and their neighbours, INT32_MIN/MAX, byte
+// patterns that exercise every carry) crossed with each other, then pseudo-random operands
+// (xorshift32) of full width and of every byte length. Prints on UART0 (500000 baud) and halts
+// (sleep with interrupts off ends a simavr run):
+//   fixed_avr_check <routine> cases=<n> mismatches=<m> [first a=.. b=..]
+//   fixed_avr_check cycles <routine> fast=<c> generic=<c>
+//   fixed_avr_check total_mismatches=<m>
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <avr/sleep.h>
+
+#include "dsp/fixed.hpp"
+
+namespace {
+
+using namespace hc;
+
+void uart_put(char c) {
+  while (!(UCSR0A & _BV(UDRE0))) {
+  }
+  UDR0 = static_cast<uint8_t>(c);
+}
+void put_str(const char* t) {
+  while (*t) uart_put(*t++);
+}
+void put_u32(uint32_t v) {
+  char d[11];
+  uint8_t n = 0;
+  do {
+    d[n++] = static_cast<char>('0' + v % 10u);
+    v /= 10u;
+  } while (v != 0);
+  while (n > 0) uart_put(d[--n]);
+}
+void put_hex32(uint32_t v) {
+  put_str("0x");
+  for (int8_t i = 7; i >= 0; --i) {
+    const uint8_t d = static_cast<uint8_t>((v >> (4 * i)) & 0xFu);
+    uart_put(static_cast<char>(d < 10 ? '0' + d : 'a' + d - 10));
+  }
+}
+
+uint32_t rng_state = 0x12345678u;
+uint32_t xorshift32() {
+  uint32_t x = rng_state;
+  x ^= x << 13;
+  x ^= x >> 17;
+  x ^= x << 5;
+  rng_state = x;
+  return x;
+}
+
+const uint32_t kEdges[] = {
+    0x00000000u, 0x00000001u, 0xFFFFFFFFu, 0x00000002u, 0xFFFFFFFEu, 0x7FFFFFFFu, 0x80000000u,
+    0x80000001u, 0x7FFFFFFEu, 0x000000FFu, 0x0000FFFFu, 0x00FFFFFFu, 0xFF000000u, 0xFFFF0000u,
+    0xFFFFFF00u, 0x00000100u, 0x00010000u, 0x01000000u, 0x40000000u, 0xC0000000u, 0x20000000u,
+    0x55555555u, 0xAAAAAAAAu, 0x01010101u, 0xFEFEFEFEu, 0x00FF00FFu, 0xFF00FF00u, 0x12345678u,
+    0x89ABCDEFu, 0x3B9ACA00u, 0xC4653600u, 0x00000080u, 0x00008000u, 0x00800000u, 0xFFFFFF7Fu,
+    0xFFFF7FFFu, 0xFF7FFFFFu, 0x20000001u, 0xDFFFFFFFu, 0x0000007Fu, 0x00007FFFu, 0x007FFFFFu,
+};
+const uint8_t kNumEdges = sizeof kEdges / sizeof kEdges[0];
+
+// A random operand whose magnitude has a random byte length (so small operands, whose high
+// bytes are all 0x00 or 0xFF, are drawn as often as full-width ones).
+int32_t random_operand() {
+  const uint32_t r = xorshift32();
+  const uint8_t bits = static_cast<uint8_t>(xorshift32() % 33u);
+  uint32_t v = bits >= 32 ? r : (r & ((UINT32_C(1) << bits) - 1u));
+  if (xorshift32() & 1u) v = ~v;  // negative values of the same size
+  return static_cast<int32_t>(v);
+}
+
+uint32_t total_mismatches = 0;
+
+struct Tally {
+  const char* name;
+  uint32_t cases;
+  uint32_t mismatches;
+};
+
+void report(const Tally& t) {
+  put_str("fixed_avr_check ");
+  put_str(t.name);
+  put_str(" cases=");
+  put_u32(t.cases);
+  put_str(" mismatches=");
+  put_u32(t.mismatches);
+  put_str("\n");
+  total_mismatches += t.mismatches;
+}
+
+void first_mismatch(Tally* t, uint32_t a, uint32_t b) {
+  if (t->mismatches++ == 0) {
+    put_str("fixed_avr_check ");
+    put_str(t->name);
+    put_str(" first mismatch a=");
+    put_hex32(a);
+    put_str(" b=");
+    put_hex32(b);
+    put_str("\n");
+  }
+}
+
+void check_mul(Tally* t, int32_t a, int32_t b) {
+  ++t->cases;
+  if (fx::mul32x32(a, b) != fx::mul32x32_generic(a, b)) {
+    first_mismatch(t, static_cast<uint32_t>(a), static_cast<uint32_t>(b));
+  }
+}
+
+void check_mul32x32() {
+  Tally t = {"mul32x32", 0, 0};
+  for (uint8_t i = 0; i < kNumEdges; ++i) {
+    for (uint8_t j = 0; j < kNumEdges; ++j) {
+      check_mul(&t, static_cast<int32_t>(kEdges[i]), static_cast<int32_t>(kEdges[j]));
+    }
+  }
+  for (uint16_t k = 0; k < 6000; ++k) {
+    const int32_t a = random_operand();
+    const int32_t b = random_operand();
+    check_mul(&t, a, b);
+  }
+  report(t);
+}
+
+// Timer1 at the CPU clock, interrupts off: cycles of one call (probe cost subtracted).
+uint16_t now() {
+  return TCNT1;
+}
+
+void time_mul32x32() {
+  volatile int32_t va = -123456789;
+  volatile int32_t vb = 987654321;
+  volatile int64_t sink;
+  const uint16_t t0 = now();
+  const uint16_t t1 = now();
+  const uint16_t probe = static_cast<uint16_t>(t1 - t0);
+  uint16_t s = now();
+  sink = fx::mul32x32(va, vb);
+  uint16_t e = now();
+  const uint16_t fast = static_cast<uint16_t>(e - s - probe);
+  s = now();
+  sink = fx::mul32x32_generic(va, vb);
+  e = now();
+  const uint16_t generic = static_cast<uint16_t>(e - s - probe);
+  (void)sink;
+  put_str("fixed_avr_check cycles mul32x32 fast=");
+  put_u32(fast);
+  put_str(" generic=");
+  put_u32(generic);
+  put_str("\n");
+}
+
+}  // namespace
+
+int main() {
+  cli();
+  UCSR0A = _BV(U2X0);  // 500000 baud: U2X first (simavr recomputes the rate on UBRR0L)
+  UBRR0H = 0;
+  UBRR0L = 3;
+  UCSR0C = static_cast<uint8_t>(_BV(UCSZ01) | _BV(UCSZ00));
+  UCSR0B = _BV(TXEN0);
+  TCCR1A = 0;
+  TCCR1B = _BV(CS10);  // Timer1 at clk/1
+  check_mul32x32();
+  time_mul32x32();
+  put_str("fixed_avr_check total_mismatches=");
+  put_u32(total_mismatches);
+  put_str("\n");
+  while (!(UCSR0A & _BV(TXC0))) {
+  }
+  sleep_enable();
+  sleep_cpu();  // interrupts are off: simavr ends the run here
+  for (;;) {
+  }
+}

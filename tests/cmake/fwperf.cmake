@@ -1,0 +1,24 @@
+# AVR fast paths of dsp/fixed.hpp (group fwperf): tests/avr/fixed_avr_check.cpp, built with
+# avr-g++ 5.4 exactly like the firmware's shared code and run in simavr, compares each AVR-only
+# routine (the MUL-based 32 x 32 -> 64 multiply, ...) with the generic C expression on edge and
+# pseudo-random operands; any mismatch fails the test. It also prints the cycles of both.
+if(NOT HC_AVR_GXX)
+  return()
+endif()
+find_program(HC_SIMAVR_FWPERF simavr)
+set(HC_FIXED_AVR_CHECK_ELF ${CMAKE_CURRENT_BINARY_DIR}/fixed_avr_check.elf)
+add_test(NAME AvrBuild.FixedAvrCheckCompilesForAtmega2560
+         COMMAND ${HC_AVR_GXX} -mmcu=atmega2560 -std=gnu++11 -Os -Wall -Wextra -Wpedantic
+                 -Wconversion -Wshadow -Werror -fno-exceptions -I${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/avr/fixed_avr_check.cpp -o ${HC_FIXED_AVR_CHECK_ELF})
+set_tests_properties(AvrBuild.FixedAvrCheckCompilesForAtmega2560 PROPERTIES LABELS unit
+                     TIMEOUT 120 FIXTURES_SETUP fixed_avr_check_elf)
+if(HC_SIMAVR_FWPERF)
+  add_test(NAME AvrRun.FixedAvrPathsMatchGenericInSimavr
+           COMMAND timeout 120 ${HC_SIMAVR_FWPERF} -m atmega2560 -f 16000000
+                   ${HC_FIXED_AVR_CHECK_ELF})
+  set_tests_properties(AvrRun.FixedAvrPathsMatchGenericInSimavr PROPERTIES LABELS unit
+                       TIMEOUT 150 FIXTURES_REQUIRED fixed_avr_check_elf
+                       PASS_REGULAR_EXPRESSION "fixed_avr_check total_mismatches=0"
+                       FAIL_REGULAR_EXPRESSION "first mismatch|mismatches=[1-9]")
+endif()
