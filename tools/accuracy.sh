@@ -6,15 +6,18 @@
 # deviations beside ours, each required within +-30 %.
 #   tools/accuracy.sh [HYPERCUBE] [OUT]     (defaults: build/default/tools/hypercube, out/accuracy)
 # Exit 0: all four within +-30 %; 1: a figure outside; 2: a step failed.
-set -euo pipefail
+set -eEuo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 hc=${1:-$here/build/default/tools/hypercube}
 out=${2:-$here/out/accuracy}
 [ -x "$hc" ] || { echo "accuracy.sh: $hc is not built (cmake --build --preset default)" >&2; exit 2; }
 mkdir -p "$out"
+out=$(cd "$out" && pwd)  # absolute: scenario paths are resolved against the scenario's folder
+trap 'echo "accuracy.sh: a step failed (see above); no figures are reported" >&2; exit 2' ERR
 
 run() {  # name
   local name=$1 sc=$here/vectors/accuracy/$1.toml
+  rm -rf "$out/$name".*  # never report a previous run's files
   echo "== $name: calibration run (seed 101) and fit" >&2
   "$hc" gen "$sc" -o "$out/$name.cal_set" --seed 101 --overwrite --quiet >/dev/null
   "$hc" calibrate "$out/$name.cal_set" -o "$out/$name.cal.json" > "$out/$name.calibrate.txt"
@@ -27,8 +30,9 @@ run() {  # name
     --json "$out/$name.budget.json" > "$out/$name.budget.txt"
   rm -rf "$out/$name.cal_set"
 }
-run paper_xy_table || exit 2
-run paper_robot || exit 2
+run paper_xy_table
+run paper_robot
+trap - ERR
 
 python3 - "$out" <<'PY'
 import json, sys
