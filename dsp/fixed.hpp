@@ -12,7 +12,8 @@
 //   portable formula).
 // * Saturation is explicit: `sat32`/`sat16` clamp a wide value into range, never wrap.
 // * On the AVR, mul32x32 is inline assembly (hardware MUL) instead of the library call; it
-//   returns the same integer as the generic expression (mul32x32_generic) for every operand.
+//   returns the same integer as the generic expression (mul32x32_generic) for every operand;
+//   mul64x32_shr_round splits x with a signed low word so both partial products are mul32x32.
 // * No floating point, no libm: everything here is bit-exact on g++, clang++ and avr-g++ 5.4
 //   (gnu++11, no C++ standard library), at any optimisation level.
 #ifndef HC_DSP_FIXED_HPP
@@ -252,6 +253,28 @@ inline int64_t mul64x32_shr_round(int64_t x, int32_t c, unsigned n) {
     return ((t >> (n - 33)) + 1) >> 1;
   }
   return static_cast<int64_t>(((p >> (n - 1)) + 1) >> 1);
+}
+#elif defined(__AVR__)
+// AVR: the portable path's two products are int64 x int64 (__muldi3). Split x instead with a
+// signed low word, x = h 2^32 + l with -2^31 <= l < 2^31 (h = floor(x / 2^32) + [bit 31 of x]),
+// so |h| <= 2^30 and both partial products are int32 x int32 (mul32x32, hardware MUL); the same
+// floor identities as in the portable path give the same value. Checked against
+// mul64x32_shr_round_portable by tests/avr/fixed_avr_check.cpp in simavr.
+inline int64_t mul64x32_shr_round(int64_t x, int32_t c, unsigned n) {
+  union {
+    int64_t v;
+    uint32_t w[2];  // little-endian: w[0] low word, w[1] high word
+  } u;
+  u.v = x;
+  const int32_t l = static_cast<int32_t>(u.w[0]);
+  const int32_t h = static_cast<int32_t>(u.w[1]) + (l < 0 ? 1 : 0);  // no overflow: |x| < 2^62
+  const int64_t ph = mul32x32(h, c);
+  const int64_t pl = mul32x32(l, c);
+  if (n >= 33) {
+    return shr_floor(ph + shr_floor(pl, 32) + (static_cast<int64_t>(1) << (n - 33)), n - 32);
+  }
+  return ph * (static_cast<int64_t>(1) << (32 - n)) +
+         shr_floor(pl + (static_cast<int64_t>(1) << (n - 1)), n);
 }
 #else
 inline int64_t mul64x32_shr_round(int64_t x, int32_t c, unsigned n) {

@@ -125,6 +125,78 @@ void check_mul32x32() {
   report(t);
 }
 
+// A random int64 of magnitude below 2^bits (bits <= 62), either sign.
+int64_t random_wide(uint8_t bits) {
+  union {
+    uint64_t v;
+    uint32_t w[2];
+  } u;
+  u.w[0] = xorshift32();
+  u.w[1] = xorshift32();
+  uint64_t m = bits == 0 ? 0u : (u.v & ((UINT64_C(1) << bits) - 1u));
+  const int64_t v = static_cast<int64_t>(m);
+  return (xorshift32() & 1u) ? -v : v;
+}
+
+uint8_t bit_length(uint64_t v) {
+  uint8_t b = 0;
+  while (v != 0) {
+    ++b;
+    v >>= 1;
+  }
+  return b;
+}
+
+// mul64x32_shr_round's AVR path against the portable path, within its contract: |x| < 2^62,
+// 1 <= n <= 62, result in int64 (bit lengths: len(x) + len(c) - n <= 61 keeps every
+// intermediate of the portable path in range too).
+void check_mul64x32_shr_round() {
+  Tally t = {"mul64x32_shr_round", 0, 0};
+  const int64_t xs[] = {0,
+                        1,
+                        -1,
+                        INT64_C(0x3FFFFFFFFFFFFFFF),
+                        -INT64_C(0x3FFFFFFFFFFFFFFF),
+                        INT64_C(0x80000000),
+                        -INT64_C(0x80000000),
+                        INT64_C(0x7FFFFFFF),
+                        INT64_C(0xFFFFFFFF),
+                        -INT64_C(0xFFFFFFFF),
+                        INT64_C(0x17FFFFFFF),
+                        -INT64_C(0x180000001),
+                        INT64_C(-98765432109)};
+  const int32_t cs[] = {0, 1, -1, 2345678, 1500000, fx::kInt32Max, fx::kInt32Min, -7};
+  const uint8_t ns[] = {29, 33, 32, 31, 62, 40};
+  for (uint8_t i = 0; i < sizeof xs / sizeof xs[0]; ++i) {
+    for (uint8_t j = 0; j < sizeof cs / sizeof cs[0]; ++j) {
+      for (uint8_t k = 0; k < sizeof ns / sizeof ns[0]; ++k) {
+        const uint64_t ax = static_cast<uint64_t>(xs[i] < 0 ? -xs[i] : xs[i]);
+        const uint64_t ac = static_cast<uint64_t>(cs[j] < 0 ? -static_cast<int64_t>(cs[j]) : cs[j]);
+        if (bit_length(ax) + bit_length(ac) > 61 + ns[k]) continue;
+        ++t.cases;
+        if (fx::mul64x32_shr_round(xs[i], cs[j], ns[k]) !=
+            fx::mul64x32_shr_round_portable(xs[i], cs[j], ns[k])) {
+          first_mismatch(&t, static_cast<uint32_t>(xs[i]), static_cast<uint32_t>(cs[j]));
+        }
+      }
+    }
+  }
+  for (uint16_t r = 0; r < 3000; ++r) {
+    const int64_t x = random_wide(static_cast<uint8_t>(xorshift32() % 63u));
+    const int32_t c = random_operand();
+    // Mostly the firmware's n = 29, the rest anywhere in [1, 62].
+    const uint8_t n = (r & 1u) ? 29 : static_cast<uint8_t>(1u + xorshift32() % 62u);
+    const uint64_t ax = static_cast<uint64_t>(x < 0 ? -x : x);
+    const uint64_t ac = static_cast<uint64_t>(c < 0 ? -static_cast<int64_t>(c) : c);
+    if (bit_length(ax) + bit_length(ac) > 61 + n) continue;
+    ++t.cases;
+    if (fx::mul64x32_shr_round(x, c, n) != fx::mul64x32_shr_round_portable(x, c, n)) {
+      first_mismatch(&t, static_cast<uint32_t>(x), static_cast<uint32_t>(c));
+    }
+  }
+  report(t);
+}
+
 // Timer1 at the CPU clock, interrupts off: cycles of one call (probe cost subtracted).
 uint16_t now() {
   return TCNT1;
@@ -165,6 +237,7 @@ int main() {
   TCCR1A = 0;
   TCCR1B = _BV(CS10);  // Timer1 at clk/1
   check_mul32x32();
+  check_mul64x32_shr_round();
   time_mul32x32();
   put_str("fixed_avr_check total_mismatches=");
   put_u32(total_mismatches);
