@@ -213,7 +213,7 @@ struct FrameAccumulator {
 // ---------------------------------------------------------------------------------------------
 
 // round_half_away(num * 2^29 / den), Q2.29, for |num| <= den < 2^20; 0 when den == 0.
-inline int32_t ratio_q29(int32_t num, uint32_t den) {
+inline int32_t ratio_q29_generic(int32_t num, uint32_t den) {
   if (den == 0) return 0;
   const uint32_t mag =
       num < 0 ? static_cast<uint32_t>(-static_cast<int64_t>(num)) : static_cast<uint32_t>(num);
@@ -222,6 +222,37 @@ inline int32_t ratio_q29(int32_t num, uint32_t den) {
   const int32_t r = static_cast<int32_t>(q);
   return num < 0 ? -r : r;
 }
+#if defined(__AVR__)
+// AVR: the same quotient without the 64-bit library division (__udivdi3, ~1,500 cycles). The
+// dividend 2 |n| 2^29 + den is |n| 2^30 | den (den < 2^30: no carry), the divisor D = 2 den.
+// |n| <= den < D, so its high part |n| gives quotient 0 and remainder |n|; a restoring long
+// division then brings down den's 30 bits one by one (remainder < D < 2^21, so 2r + 1 fits
+// 32 bits), the quotient bits entering the low end of the same word as den's bits leave it:
+// exactly floor(dividend / D), the generic path's q. Inputs outside |n| <= den < 2^20 take the
+// generic path. Checked against ratio_q29_generic by tests/avr/fixed_avr_check.cpp in simavr.
+inline int32_t ratio_q29(int32_t num, uint32_t den) {
+  const uint32_t mag =
+      num < 0 ? static_cast<uint32_t>(-static_cast<int64_t>(num)) : static_cast<uint32_t>(num);
+  if (den == 0 || den >= (UINT32_C(1) << 20) || mag > den) return ratio_q29_generic(num, den);
+  const uint32_t d2 = den * 2u;
+  uint32_t rem = mag;
+  uint32_t w = den << 2;  // den's bit 29 at bit 31
+  for (unsigned i = 0; i < kRatioFracBits + 1; ++i) {
+    rem = (rem << 1) | (w >> 31);
+    w <<= 1;
+    if (rem >= d2) {
+      rem -= d2;
+      w |= 1u;
+    }
+  }
+  const int32_t r = static_cast<int32_t>(w);  // den's bits are all out: w = q <= 2^29
+  return num < 0 ? -r : r;
+}
+#else
+inline int32_t ratio_q29(int32_t num, uint32_t den) {
+  return ratio_q29_generic(num, den);
+}
+#endif
 
 // S^2 in Q2.29, round half up; S in [-2^29, 2^29] gives [0, 2^29].
 inline int32_t square_q29(int32_t s) {

@@ -12,6 +12,7 @@
 #include <avr/sleep.h>
 
 #include "dsp/fixed.hpp"
+#include "firmware/core/frame_pipeline.hpp"
 
 namespace {
 
@@ -197,6 +198,53 @@ void check_mul64x32_shr_round() {
   report(t);
 }
 
+void check_ratio(Tally* t, int32_t num, uint32_t den) {
+  ++t->cases;
+  if (fw::ratio_q29(num, den) != fw::ratio_q29_generic(num, den)) {
+    first_mismatch(t, static_cast<uint32_t>(num), den);
+  }
+}
+
+// fw::ratio_q29's AVR long division against the 64-bit division, inside its contract
+// (|num| <= den < 2^20) and outside it (the generic fallback), den = 0 included.
+void check_ratio_q29() {
+  Tally t = {"ratio_q29", 0, 0};
+  const uint32_t dens[] = {0,
+                           1,
+                           2,
+                           3,
+                           7,
+                           10,
+                           255,
+                           256,
+                           1023,
+                           1024,
+                           10230,
+                           65535,
+                           65536,
+                           UINT32_C(0x7FFFF),
+                           UINT32_C(0x80000),
+                           UINT32_C(0xFFFFE),
+                           UINT32_C(0xFFFFF),
+                           UINT32_C(0x100000),
+                           UINT32_C(0x100001)};
+  for (uint8_t i = 0; i < sizeof dens / sizeof dens[0]; ++i) {
+    const uint32_t d = dens[i];
+    const int32_t di = static_cast<int32_t>(d);
+    const int32_t nums[] = {0,      1,         -1,     di,        -di,    di - 1,   -(di - 1),
+                            di / 2, -(di / 2), di / 3, -(di / 3), di + 1, -(di + 1)};
+    for (uint8_t j = 0; j < sizeof nums / sizeof nums[0]; ++j) check_ratio(&t, nums[j], d);
+  }
+  for (uint16_t r = 0; r < 4000; ++r) {
+    const uint8_t bits = static_cast<uint8_t>(1u + xorshift32() % 20u);
+    const uint32_t d = xorshift32() & ((UINT32_C(1) << bits) - 1u);
+    const uint32_t m = d == 0 ? 0u : xorshift32() % (d + 1u);
+    const int32_t num = (xorshift32() & 1u) ? -static_cast<int32_t>(m) : static_cast<int32_t>(m);
+    check_ratio(&t, num, d);
+  }
+  report(t);
+}
+
 // Timer1 at the CPU clock, interrupts off: cycles of one call (probe cost subtracted).
 uint16_t now() {
   return TCNT1;
@@ -238,6 +286,7 @@ int main() {
   TCCR1B = _BV(CS10);  // Timer1 at clk/1
   check_mul32x32();
   check_mul64x32_shr_round();
+  check_ratio_q29();
   time_mul32x32();
   put_str("fixed_avr_check total_mismatches=");
   put_u32(total_mismatches);

@@ -1,6 +1,7 @@
 # AVR fast paths of dsp/fixed.hpp (group fwperf): tests/avr/fixed_avr_check.cpp, built with
 # avr-g++ 5.4 exactly like the firmware's shared code and run in simavr, compares each AVR-only
-# routine (the MUL-based 32 x 32 -> 64 multiply, ...) with the generic C expression on edge and
+# routine (the MUL-based 32 x 32 -> 64 multiply, mul64x32_shr_round on it, fw::ratio_q29's 32-bit
+# long division) with the generic C expression on edge and
 # pseudo-random operands; any mismatch fails the test. It also prints the cycles of both.
 if(NOT HC_AVR_GXX)
   return()
