@@ -47,14 +47,32 @@ std::vector<int64_t> stimulus_row(uint64_t j, const SynthesisPoint& pt) {
           pt.ambient[2]};
 }
 
+// The firmware's lock input for a frame: the PLL was locked over the whole frame, i.e. at the
+// end of the previous frame and at the end of this one. The frame in which the PLL acquires lock
+// was sampled while the lock-ins were still settling, so it is flagged unlocked.
+struct FrameLock {
+  bool prev[kNumCarriers] = {false, false};
+  bool now[kNumCarriers] = {false, false};
+  const bool* update(const bool* locked_at_end) {
+    for (int c = 0; c < kNumCarriers; ++c) {
+      now[c] = prev[c] && locked_at_end[c];
+      prev[c] = locked_at_end[c];
+    }
+    return now;
+  }
+};
+
 // The rows one chain frame contributes to each golden stream (shared by gen and verify, so the
 // two can never disagree on a stream's layout).
 struct FrameRows {
   std::vector<std::vector<int64_t>> lockin, adc, pll;
   std::vector<int64_t> digests;
+  std::vector<int64_t> frames;  // the firmware core on the frame's codes (sim/frames.hpp)
 };
 
-void frame_rows(const Chain& chain, const ChainFrame& f, FrameRows& r) {
+// `heading_urad`: the truth heading at the frame's centre (what motion capture would supply).
+void frame_rows(const Chain& chain, const ChainFrame& f, const fw::PipelineConfig& cfg,
+                FrameLock& lock, int64_t heading_urad, FrameRows& r) {
   const int64_t k = static_cast<int64_t>(f.index);
   r.lockin.clear();
   r.adc.clear();
@@ -70,22 +88,9 @@ void frame_rows(const Chain& chain, const ChainFrame& f, FrameRows& r) {
   chain.block_digests(d);
   r.digests = {k};
   for (uint64_t x : d) r.digests.push_back(static_cast<int64_t>(x));
+  r.frames = frame_row(cfg, k, f.conversions, lock.update(f.locked),
+                       heading_turns_from_urad(heading_urad));
 }
-
-// The firmware's lock input for a frame: the PLL was locked over the whole frame, i.e. at the
-// end of the previous frame and at the end of this one. The frame in which the PLL acquires lock
-// was sampled while the lock-ins were still settling, so it is flagged unlocked.
-struct FrameLock {
-  bool prev[kNumCarriers] = {false, false};
-  bool now[kNumCarriers] = {false, false};
-  const bool* update(const bool* locked_at_end) {
-    for (int c = 0; c < kNumCarriers; ++c) {
-      now[c] = prev[c] && locked_at_end[c];
-      prev[c] = locked_at_end[c];
-    }
-    return now;
-  }
-};
 
 uint64_t frames_of(double duration_s) {
   return static_cast<uint64_t>(std::llround(duration_s * 100.0));
@@ -128,17 +133,15 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
   FrameLock lock;
   for (uint64_t k = 0; k < frames; ++k) {
     chain.run_frame(src, f);
-    frame_rows(chain, f, rows);
+    const Truth t = world.truth_at((static_cast<double>(k) + 0.5) / 100.0);
+    frame_rows(chain, f, fws.config, lock, t.heading_urad, rows);
     for (const auto& r : rows.lockin) lockin.row(r);
     for (const auto& r : rows.adc) adc.row(r);
     for (const auto& r : rows.pll) pll.row(r);
     digests.row(rows.digests);
-    const Truth t = world.truth_at((static_cast<double>(k) + 0.5) / 100.0);
     truth.row({static_cast<int64_t>(k), t.t_us, t.x_um, t.y_um, t.z_um, t.heading_urad, t.roll_urad,
                t.pitch_urad});
-    // The firmware core on this frame's codes, with the truth heading (motion capture).
-    frames_out.row(frame_row(fws.config, static_cast<int64_t>(k), f.conversions,
-                             lock.update(f.locked), heading_turns_from_urad(t.heading_urad)));
+    frames_out.row(rows.frames);
     sum.conversions += f.conversions.size();
     for (int c = 0; c < kNumCarriers; ++c) {
       locked[c] += f.locked[c] ? 1 : 0;
@@ -324,7 +327,7 @@ VerifyReport verify_vector_set(const std::string& dir, const Progress& progress)
     FrameLock lock;
     for (uint64_t k = 0; k < frames; ++k) {
       chain.run_frame(src, f);
-      frame_rows(chain, f, rows);
+      frame_rows(chain, f, fws.config, lock, truth.at(k, t_heading), rows);
       for (const auto& r : rows.lockin) c_lockin.add(r);
       for (const auto& r : rows.adc) c_adc.add(r);
       for (const auto& r : rows.pll) c_pll.add(r);
@@ -339,9 +342,7 @@ VerifyReport verify_vector_set(const std::string& dir, const Progress& progress)
         }
       }
       c_dig.add(rows.digests);
-      c_frames.add(frame_row(fws.config, static_cast<int64_t>(k), f.conversions,
-                             lock.update(f.locked),
-                             heading_turns_from_urad(truth.at(k, t_heading))));
+      c_frames.add(rows.frames);
       if (progress && ((k + 1) % 50 == 0 || k + 1 == frames)) progress(k + 1, frames);
     }
     rep.checks.push_back(c_lockin.finish());
