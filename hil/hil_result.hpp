@@ -1,0 +1,126 @@
+// HilResult: everything one HIL run of one vector set established, for the console summary,
+// the JSON summary, the JUnit XML and the HTML report (tools/hil_report.hpp). Plain data.
+//
+// Verdicts and exit codes of `hypercube hil` (the worst over all sets, in this order):
+//   5 link      the link failed (handshake, disconnect) or frames were lost that the link
+//               accounting cannot explain, or (without fault injection) any frame was lost
+//   1 mismatch  a frame the board computed differs from its golden frame
+//   3 timing    real time: mean period off 10 ms by more than 0.1 %, a FIFO underrun, or a
+//               frame's processing cycles over the budget (any mode)
+//   4 accuracy  position error over the set's budget
+//   0 pass
+//   2 is bad input (usage, a set that does not load, a missing ELF): no run.
+#ifndef HC_HIL_HIL_RESULT_HPP
+#define HC_HIL_HIL_RESULT_HPP
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "firmware/core/protocol.hpp"
+#include "hil/session.hpp"
+
+namespace hc::hil {
+
+enum class HilMode { Lockstep, Realtime, Analog };
+const char* hil_mode_name(HilMode m);  // "lockstep", "realtime", "analog"
+
+enum class Verdict { Pass = 0, Mismatch = 1, Timing = 3, Accuracy = 4, Link = 5 };
+const char* verdict_name(Verdict v);  // "pass", "mismatch", "timing", "accuracy", "link"
+// The run's exit code: the worst verdict by the order above.
+int exit_code(const std::vector<Verdict>& verdicts);
+
+// One block sent (realtime: also blocks whose FRAME never came).
+struct FrameRecord {
+  uint32_t frame_index = 0;
+  bool received = false;
+  proto::FrameMsg board{};   // valid when received
+  double host_arrival_s = 0;  // session clock
+  bool exact = false;         // every compared field equals the golden frame
+  // Link accounting of a lost frame: why it is missing ("crc", "truncated", "board seq gap",
+  // "block lost (board saw a gap)", "timeout", ...); empty when received.
+  std::string lost_reason;
+};
+
+struct Divergence {
+  uint32_t frame = 0;
+  std::string field;  // "c0_s_phi_q29", "c1_flags", "frame_index", ...
+  int64_t expected = 0, got = 0;
+};
+
+struct TimingResult {
+  bool period_checked = false;  // real time only (lockstep runs as fast as the link allows)
+  size_t periods = 0;           // consecutive received frame pairs used
+  double period_mean_us = 0, period_std_us = 0, period_min_us = 0, period_max_us = 0;
+  double period_error_pct = 0;       // (mean - 10 ms) / 10 ms * 100
+  double period_tolerance_pct = 0.1;
+  double host_jitter_std_us = 0, host_jitter_max_us = 0;  // host arrival intervals vs 10 ms
+  uint32_t cycles_max = 0;
+  double cycles_mean = 0;
+  uint32_t cycles_budget = 16000;
+  uint32_t underruns = 0;  // frames flagged kFrameUnderrun, and the board's counter
+  uint32_t underrun_counter = 0;
+  double wall_s = 0;             // run duration on the host clock
+  double frames_per_wall_s = 0;  // lockstep throughput
+  bool period_ok = true, cycles_ok = true, underrun_ok = true;
+};
+
+struct AccuracyResult {
+  bool available = false;  // the set has truth and the carrier had valid frames
+  int carrier = 0;
+  size_t frames_used = 0, frames_excluded = 0;
+  double bias_x_mm = 0, bias_y_mm = 0, sigma_x_mm = 0, sigma_y_mm = 0;
+  double mean_mm = 0, p95_mm = 0, max_mm = 0;
+  std::optional<double> budget_mm;            // on p95
+  std::optional<double> paper_sigma_x_mm, paper_sigma_y_mm;
+  bool ok = true;
+  // Per used frame, for the plots: world position estimate and truth, metres.
+  std::vector<double> t_s, x_m, y_m, x_ref_m, y_ref_m;
+};
+
+struct LinkResult {
+  LinkCounters host{};
+  std::optional<proto::StatusMsg> board_status;  // GET_STATUS at the end of the run
+  uint32_t blocks_sent = 0, frames_received = 0, frames_lost = 0;
+  uint32_t frames_lost_accounted = 0;  // lost frames the counters explain
+  uint32_t nak_fifo_full = 0, naks_other = 0;
+  uint32_t timeouts = 0;
+  bool disconnected = false;
+  bool fault_injection = false;  // a FaultTransport was in the link
+  uint64_t faults_injected = 0;
+  std::string failure;  // the link error that ended the run, if any
+  bool ok = true;
+};
+
+// Analog mode only (virtual board): the firmware's own ADC conversions against the golden model.
+struct AnalogResult {
+  bool ran = false;
+  uint64_t conversions = 0;
+  uint64_t codes_equal_simavr_model = 0;  // traced code == simavr transfer of the injected mV
+  uint64_t codes_equal_device_model = 0;  // traced code == dsp/adc ideal transfer of the mV
+  int max_abs_diff_device_lsb = 0;
+  uint64_t frames_exact_vs_traced_codes = 0, frames_compared = 0;
+  std::string note;
+};
+
+struct SetResult {
+  std::string name, dir;
+  HilMode mode = HilMode::Lockstep;
+  std::string port;  // where the board was
+  BoardInfo board;
+  std::vector<FrameRecord> records;
+  uint32_t frames_compared = 0, frames_exact = 0, frames_mismatched = 0;
+  std::vector<Divergence> divergences;  // the first ones (up to 20), in frame order
+  TimingResult timing;
+  AccuracyResult accuracy;
+  LinkResult link;
+  AnalogResult analog;
+  Verdict verdict = Verdict::Pass;
+  std::vector<std::string> notes;  // human-readable remarks for the report
+  bool complete = false;           // false while running or if interrupted
+};
+
+}  // namespace hc::hil
+
+#endif  // HC_HIL_HIL_RESULT_HPP

@@ -1,0 +1,57 @@
+// Stimulus: a vector set made ready for a board. The SAMPLES blocks (one per 100 Hz frame: the
+// frame's 60 ADC codes in the firmware's schedule order, the heading and the lock bits of the
+// golden frames' inputs), the DeviceConfig that makes the board's core the one the golden frames
+// were computed with, the golden frames, the ground truth and the set's accuracy budget.
+//
+// The set must have been generated with the firmware's default ADC schedule (channel i mod 6 at
+// conversion i, ten rounds, 60 conversions a frame): a set with another schedule, or whose
+// adc.csv does not hold exactly its frames' conversions in order, is refused with a
+// StimulusError that names the set and the mismatch.
+#ifndef HC_HIL_STIMULUS_HPP
+#define HC_HIL_STIMULUS_HPP
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "firmware/core/protocol.hpp"
+#include "sim/frames.hpp"
+#include "sim/vector_set.hpp"
+
+namespace hc::hil {
+
+class StimulusError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Stimulus {
+  std::string name;  // the set's scenario name (else the folder's name)
+  std::string dir;
+  sim::FirmwareSetup setup;    // the manifest's firmware object
+  proto::DeviceConfig config;  // setup.config + heading from the host, boot idle, default map
+  std::vector<proto::SamplesMsg> blocks;  // blocks[i].h.frame_index = frame i
+  vec::Table golden;                      // frames.csv
+  vec::Table truth;                       // truth.csv
+  // The manifest's "accuracy" object (docs/vectors.md): budget on the 95th percentile of the
+  // Euclidean position error of the valid frames of carrier `accuracy_carrier`, and the
+  // paper's sigma X / sigma Y where the set reproduces one of its experiments.
+  std::optional<double> budget_mm;
+  int accuracy_carrier = 0;
+  std::optional<std::array<double, 2>> paper_sigma_mm;
+  double frame_period_us = 10000;  // from the set's schedule (frame_samples / fs)
+};
+
+// Loads and checks a set (vec::VectorSet: checksums, format version). Throws StimulusError
+// (wrapping VectorSetError's message) naming the set.
+Stimulus load_stimulus(const std::string& dir);
+
+// The golden frame of block i as a FRAME's carrier results (the fields the harness compares).
+proto::CarrierResult golden_carrier(const Stimulus& s, size_t frame, int carrier);
+
+}  // namespace hc::hil
+
+#endif  // HC_HIL_STIMULUS_HPP
