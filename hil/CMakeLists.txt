@@ -7,5 +7,5 @@ add_library(hc_hil STATIC ${HC_HIL_SOURCES})
 target_include_directories(hc_hil PUBLIC ${PROJECT_SOURCE_DIR})
 # simavr's headers are C with GNU extensions: keep their warnings out of ours.
 target_include_directories(hc_hil SYSTEM PRIVATE ${SIMAVR_INCLUDE_DIRS})
-target_link_libraries(hc_hil PUBLIC hc_dsp PkgConfig::SERIALPORT Threads::Threads
+target_link_libraries(hc_hil PUBLIC hc_dsp hc_sim PkgConfig::SERIALPORT Threads::Threads
                              PRIVATE PkgConfig::SIMAVR util hc_warnings)

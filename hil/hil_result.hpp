@@ -35,7 +35,7 @@ int exit_code(const std::vector<Verdict>& verdicts);
 struct FrameRecord {
   uint32_t frame_index = 0;
   bool received = false;
-  proto::FrameMsg board{};   // valid when received
+  proto::FrameMsg board{};    // valid when received
   double host_arrival_s = 0;  // session clock
   bool exact = false;         // every compared field equals the golden frame
   // Link accounting of a lost frame: why it is missing ("crc", "truncated", "board seq gap",
@@ -53,7 +53,7 @@ struct TimingResult {
   bool period_checked = false;  // real time only (lockstep runs as fast as the link allows)
   size_t periods = 0;           // consecutive received frame pairs used
   double period_mean_us = 0, period_std_us = 0, period_min_us = 0, period_max_us = 0;
-  double period_error_pct = 0;       // (mean - 10 ms) / 10 ms * 100
+  double period_error_pct = 0;  // (mean - 10 ms) / 10 ms * 100
   double period_tolerance_pct = 0.1;
   double host_jitter_std_us = 0, host_jitter_max_us = 0;  // host arrival intervals vs 10 ms
   uint32_t cycles_max = 0;
@@ -72,7 +72,7 @@ struct AccuracyResult {
   size_t frames_used = 0, frames_excluded = 0;
   double bias_x_mm = 0, bias_y_mm = 0, sigma_x_mm = 0, sigma_y_mm = 0;
   double mean_mm = 0, p95_mm = 0, max_mm = 0;
-  std::optional<double> budget_mm;            // on p95
+  std::optional<double> budget_mm;  // on p95
   std::optional<double> paper_sigma_x_mm, paper_sigma_y_mm;
   bool ok = true;
   // Per used frame, for the plots: world position estimate and truth, metres.
@@ -83,6 +83,7 @@ struct LinkResult {
   LinkCounters host{};
   std::optional<proto::StatusMsg> board_status;  // GET_STATUS at the end of the run
   uint32_t blocks_sent = 0, frames_received = 0, frames_lost = 0;
+  uint32_t frames_after_run = 0;  // realtime: FRAMEs of the FIFO draining after the last block's
   uint32_t frames_lost_accounted = 0;  // lost frames the counters explain
   uint32_t nak_fifo_full = 0, naks_other = 0;
   uint32_t timeouts = 0;

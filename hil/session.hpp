@@ -81,12 +81,12 @@ struct Message {
 };
 
 struct LinkCounters {
-  proto::RxCounters rx{};  // host decoder: ok, crc, truncated, malformed, oversized, ...
+  proto::RxCounters rx{};          // host decoder: ok, crc, truncated, malformed, oversized, ...
   uint32_t board_seq_missing = 0;  // board messages lost (gaps in their seq)
   uint32_t board_seq_gaps = 0;
   uint32_t board_seq_repeats = 0;
-  uint32_t retries = 0;   // requests re-sent after a reply timeout
-  uint32_t naks = 0;      // NAKs received (any request)
+  uint32_t retries = 0;  // requests re-sent after a reply timeout
+  uint32_t naks = 0;     // NAKs received (any request)
   uint64_t bytes_sent = 0, bytes_received = 0;
   // Frames dropped by the decoder, all reasons (crc + truncated + malformed + oversized +
   // unknown_type + bad_length).

@@ -1,0 +1,486 @@
+#include "hil/harness.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+#include "sim/analyze.hpp"
+
+namespace hc::hil {
+
+namespace p = hc::proto;
+using std::chrono::milliseconds;
+
+size_t frames_to_stream(const Stimulus& st, const HarnessOptions& o) {
+  size_t n = st.blocks.size();
+  if (o.mode == HilMode::Realtime && o.seconds > 0)
+    n = static_cast<size_t>(std::llround(o.seconds * 1e6 / st.frame_period_us));
+  if (o.max_frames > 0) n = std::min(n, o.max_frames);
+  return n;
+}
+
+p::SamplesMsg stream_block(const Stimulus& st, size_t i) {
+  p::SamplesMsg b = st.blocks[i % st.blocks.size()];
+  b.h.frame_index = static_cast<uint32_t>(i);
+  return b;
+}
+
+namespace {
+
+bool parse_frame_msg(const Message& m, p::FrameMsg* f) {
+  return m.type == p::msg::kFrame &&
+         p::parse_frame(m.payload.data(), static_cast<uint16_t>(m.payload.size()), f);
+}
+
+// Hands records to on_record in frame order once they can no longer change: `lag` blocks
+// behind the newest one sent (a late FRAME can still take a timeout back until then).
+struct RecordSink {
+  SetResult& r;
+  const HarnessOptions& o;
+  size_t emitted = 0;
+  void upto(size_t end) {
+    end = std::min(end, r.records.size());
+    for (; emitted < end; ++emitted)
+      if (o.on_record) o.on_record(r.records[emitted]);
+  }
+};
+constexpr size_t kRecordLag = 8;
+
+// The user asked the run to stop (Ctrl-C): ends it like a link failure, reported as such.
+struct Interrupted {};
+void check_stop(const HarnessOptions& o) {
+  if (o.should_stop && o.should_stop()) throw Interrupted{};
+}
+
+void configure(Session& s, const Stimulus& st) {
+  s.set_mode(p::kModeIdle, true);
+  s.set_config(st.config);
+}
+
+// Lockstep: a window of blocks in flight; frames come back in order.
+void run_lockstep(Session& s, const Stimulus& st, const HarnessOptions& o, SetResult& r,
+                  size_t total, RecordSink& sink) {
+  s.set_mode(p::kModeHilLockstep, true);
+  std::deque<uint32_t> inflight;
+  size_t next = 0, finalised = 0;
+  std::vector<double> sent_at(total, 0.0);
+  double max_rtt = 0.0;
+  const auto wait_for = [&] {
+    // Adaptive: four times the slowest round trip seen, within [20 ms, frame_timeout].
+    const double ms =
+        std::clamp(4000.0 * max_rtt, 20.0, static_cast<double>(o.frame_timeout.count()));
+    return milliseconds(static_cast<int64_t>(ms));
+  };
+  const auto lose = [&](uint32_t idx, const char* why) {
+    r.records[idx].received = false;
+    r.records[idx].lost_reason = why;
+  };
+  const auto t_start = s.now_s();
+  while (next < total || !inflight.empty()) {
+    check_stop(o);
+    while (inflight.size() < o.lockstep_in_flight && next < total) {
+      sent_at[next] = s.now_s();
+      s.send_samples(stream_block(st, next));
+      ++r.link.blocks_sent;
+      inflight.push_back(static_cast<uint32_t>(next++));
+    }
+    const auto m = s.receive(inflight.empty() ? milliseconds(0) : wait_for());
+    if (!m) {
+      if (inflight.empty()) continue;
+      ++r.link.timeouts;
+      lose(inflight.front(), "timeout");
+      inflight.pop_front();
+      ++finalised;
+      continue;
+    }
+    p::FrameMsg f{};
+    if (m->type == p::msg::kNak) {
+      p::NakMsg n{};
+      p::parse_nak(m->payload.data(), static_cast<uint16_t>(m->payload.size()), &n);
+      ++r.link.naks_other;
+      r.notes.push_back("NAK: " + nak_text(n));
+      continue;
+    }
+    if (!parse_frame_msg(*m, &f)) continue;
+    const uint32_t idx = f.frame_index;
+    if (idx >= total) {
+      r.notes.push_back("FRAME with frame_index " + std::to_string(idx) + " for no block sent");
+      continue;
+    }
+    const auto it = std::find(inflight.begin(), inflight.end(), idx);
+    if (it == inflight.end()) {
+      FrameRecord& rec = r.records[idx];
+      if (!rec.received && rec.lost_reason == "timeout") {
+        --r.link.timeouts;  // late, not lost: taken back
+      } else {
+        r.notes.push_back("duplicate FRAME for block " + std::to_string(idx));
+        continue;
+      }
+    } else {
+      for (auto j = inflight.begin(); j != it; ++j) {
+        lose(*j, "no FRAME (block or frame lost on the link)");
+        ++finalised;
+      }
+      inflight.erase(inflight.begin(), it + 1);
+      ++finalised;
+    }
+    FrameRecord& rec = r.records[idx];
+    rec.received = true;
+    rec.lost_reason.clear();
+    rec.board = f;
+    rec.host_arrival_s = m->host_time_s;
+    max_rtt = std::max(max_rtt, m->host_time_s - sent_at[idx]);
+    if (next > kRecordLag) sink.upto(next - kRecordLag);
+    if (o.progress && (finalised % 50 == 0)) o.progress(finalised, total);
+  }
+  r.timing.wall_s = s.now_s() - t_start;
+}
+
+// Real time: prefill, then one block per FRAME; the board's clock paces the run.
+void run_realtime(Session& s, const Stimulus& st, const HarnessOptions& o, SetResult& r,
+                  size_t total, RecordSink& sink) {
+  s.set_mode(p::kModeHilRealtime, true);
+  size_t next = 0, got = 0;
+  const auto send_next = [&] {
+    s.send_samples(stream_block(st, next++));
+    ++r.link.blocks_sent;
+  };
+  while (next < std::min(o.prefill, total)) send_next();
+  const auto t_start = s.now_s();
+  uint32_t last_index = 0;
+  while (got < total) {
+    check_stop(o);
+    const auto m = s.receive(o.frame_timeout);
+    if (!m) {
+      ++r.link.timeouts;
+      r.link.failure = "no FRAME for " + std::to_string(o.frame_timeout.count()) +
+                       " ms in real-time mode after " + std::to_string(got) + " of " +
+                       std::to_string(total) + " frames (board stopped?)";
+      break;
+    }
+    p::FrameMsg f{};
+    if (m->type == p::msg::kNak) {
+      p::NakMsg n{};
+      p::parse_nak(m->payload.data(), static_cast<uint16_t>(m->payload.size()), &n);
+      if (n.reason == p::kNakFifoFull)
+        ++r.link.nak_fifo_full;
+      else
+        ++r.link.naks_other;
+      r.notes.push_back("NAK: " + nak_text(n));
+      continue;
+    }
+    if (!parse_frame_msg(*m, &f)) continue;
+    if (f.frame_flags & p::kFrameUnderrun) {
+      ++r.timing.underruns;  // the FIFO ran dry before the last block's frame
+      r.notes.push_back("FIFO underrun in the frame after block " + std::to_string(last_index));
+      continue;
+    }
+    const uint32_t idx = f.frame_index;
+    if (idx >= total || r.records[idx].received) {
+      r.notes.push_back("unexpected FRAME for block " + std::to_string(idx));
+      continue;
+    }
+    FrameRecord& rec = r.records[idx];
+    rec.received = true;
+    rec.board = f;
+    rec.host_arrival_s = m->host_time_s;
+    last_index = idx;
+    ++got;
+    sink.upto(idx);
+    if (next < total) send_next();
+    if (o.progress && got % 50 == 0) o.progress(got, total);
+  }
+  r.timing.wall_s = s.now_s() - t_start;
+  for (size_t i = 0; i < total; ++i)
+    if (!r.records[i].received && r.records[i].lost_reason.empty())
+      r.records[i].lost_reason = i < next ? "no FRAME" : "not sent (run ended)";
+}
+
+int64_t field_of(const p::FrameMsg& f, int carrier, int which) {
+  const p::CarrierResult& c = f.carrier[carrier];
+  switch (which) {
+    case 0:
+      return c.flags;
+    case 1:
+      return c.s_phi_q29;
+    case 2:
+      return c.s_psi_q29;
+    case 3:
+      return c.x_um;
+    default:
+      return c.y_um;
+  }
+}
+
+const char* const kCompared[] = {"flags", "s_phi_q29", "s_psi_q29", "x_um", "y_um"};
+
+void check_bit_exact(SetResult& r, const Stimulus& st) {
+  const size_t n = st.blocks.size();
+  const size_t g_heading = st.golden.col("heading_turns");
+  for (FrameRecord& rec : r.records) {
+    if (!rec.received) continue;
+    ++r.frames_compared;
+    const size_t g = rec.frame_index % n;
+    bool same = true;
+    const auto diff = [&](const std::string& field, int64_t want, int64_t got) {
+      if (want == got) return;
+      same = false;
+      if (r.divergences.size() < 20) r.divergences.push_back({rec.frame_index, field, want, got});
+    };
+    diff("heading_turns", st.golden.at(g, g_heading), rec.board.heading_turns);
+    for (int k = 0; k < fw::kCarriers; ++k)
+      for (int w = 0; w < 5; ++w)
+        diff("c" + std::to_string(k) + "_" + kCompared[w],
+             st.golden.at(g, sim::frames_col(k, kCompared[w])), field_of(rec.board, k, w));
+    rec.exact = same;
+    if (same)
+      ++r.frames_exact;
+    else
+      ++r.frames_mismatched;
+  }
+}
+
+struct Moments {
+  double mean = 0, std = 0, min = 0, max = 0;
+  size_t n = 0;
+};
+Moments moments(const std::vector<double>& v) {
+  Moments m;
+  m.n = v.size();
+  if (v.empty()) return m;
+  m.min = *std::min_element(v.begin(), v.end());
+  m.max = *std::max_element(v.begin(), v.end());
+  double s = 0;
+  for (double x : v) s += x;
+  m.mean = s / static_cast<double>(v.size());
+  double q = 0;
+  for (double x : v) q += (x - m.mean) * (x - m.mean);
+  m.std = v.size() > 1 ? std::sqrt(q / static_cast<double>(v.size() - 1)) : 0.0;
+  return m;
+}
+
+void check_timing(SetResult& r, const Stimulus& st, const HarnessOptions& o) {
+  TimingResult& t = r.timing;
+  t.cycles_budget = o.cycles_budget;
+  t.period_tolerance_pct = o.period_tolerance_pct;
+  std::vector<double> board_dt, host_dt;
+  uint64_t cycles_sum = 0;
+  size_t frames = 0;
+  const FrameRecord* prev = nullptr;
+  for (const FrameRecord& rec : r.records) {
+    if (!rec.received) {
+      prev = nullptr;
+      continue;
+    }
+    ++frames;
+    cycles_sum += rec.board.cycles;
+    t.cycles_max = std::max(t.cycles_max, rec.board.cycles);
+    t.underrun_counter = std::max<uint32_t>(t.underrun_counter, rec.board.fifo_underruns);
+    if (prev && rec.frame_index == prev->frame_index + 1) {
+      board_dt.push_back(static_cast<double>(
+          static_cast<uint32_t>(rec.board.timestamp_us - prev->board.timestamp_us)));
+      host_dt.push_back(1e6 * (rec.host_arrival_s - prev->host_arrival_s));
+    }
+    prev = &rec;
+  }
+  t.cycles_mean = frames ? static_cast<double>(cycles_sum) / static_cast<double>(frames) : 0.0;
+  t.cycles_ok = t.cycles_max <= t.cycles_budget;
+  t.frames_per_wall_s = t.wall_s > 0 ? static_cast<double>(frames) / t.wall_s : 0.0;
+  const Moments b = moments(board_dt), h = moments(host_dt);
+  t.periods = b.n;
+  t.period_mean_us = b.mean;
+  t.period_std_us = b.std;
+  t.period_min_us = b.min;
+  t.period_max_us = b.max;
+  if (r.mode == HilMode::Realtime || r.mode == HilMode::Analog) {
+    t.period_checked = true;
+    t.period_error_pct = b.n ? 100.0 * (b.mean - st.frame_period_us) / st.frame_period_us : 0.0;
+    t.period_ok = b.n > 0 && std::fabs(t.period_error_pct) <= t.period_tolerance_pct;
+    t.host_jitter_std_us = h.std;
+    double worst = 0;
+    for (double d : host_dt) worst = std::max(worst, std::fabs(d - st.frame_period_us));
+    t.host_jitter_max_us = worst;
+  }
+  t.underrun_ok = t.underruns == 0;
+}
+
+void check_accuracy(SetResult& r, const Stimulus& st) {
+  AccuracyResult& a = r.accuracy;
+  a.carrier = st.accuracy_carrier;
+  a.budget_mm = st.budget_mm;
+  if (st.paper_sigma_mm) {
+    a.paper_sigma_x_mm = (*st.paper_sigma_mm)[0];
+    a.paper_sigma_y_mm = (*st.paper_sigma_mm)[1];
+  }
+  // The board's frames as a frames.csv table (lost frames left out, truth rows to match), so
+  // the statistics are exactly `hypercube analyze`'s.
+  vec::Table frames, truth;
+  frames.columns = sim::frames_columns();
+  truth.columns = st.truth.columns;
+  const size_t n = st.blocks.size();
+  const size_t g_locked[2] = {sim::frames_col(0, "locked"), sim::frames_col(1, "locked")};
+  for (const FrameRecord& rec : r.records) {
+    if (!rec.received) continue;
+    const size_t g = rec.frame_index % n;
+    std::vector<int64_t> row(frames.columns.size(), 0);
+    row[st.golden.col("frame")] = rec.frame_index;
+    row[st.golden.col("heading_turns")] = rec.board.heading_turns;
+    for (int k = 0; k < fw::kCarriers; ++k) {
+      row[g_locked[k]] = st.golden.at(g, g_locked[k]);
+      row[sim::frames_col(k, "flags")] = rec.board.carrier[k].flags;
+      row[sim::frames_col(k, "s_phi_q29")] = rec.board.carrier[k].s_phi_q29;
+      row[sim::frames_col(k, "s_psi_q29")] = rec.board.carrier[k].s_psi_q29;
+      row[sim::frames_col(k, "xs_um")] = st.golden.at(g, sim::frames_col(k, "xs_um"));
+      row[sim::frames_col(k, "ys_um")] = st.golden.at(g, sim::frames_col(k, "ys_um"));
+      row[sim::frames_col(k, "x_um")] = rec.board.carrier[k].x_um;
+      row[sim::frames_col(k, "y_um")] = rec.board.carrier[k].y_um;
+    }
+    frames.data.insert(frames.data.end(), row.begin(), row.end());
+    for (size_t c = 0; c < truth.columns.size(); ++c) {
+      // truth's own frame column follows the stream's frame number; time advances with it
+      int64_t v = st.truth.at(g, c);
+      if (truth.columns[c] == "frame") v = rec.frame_index;
+      if (truth.columns[c] == "t_us")
+        v += static_cast<int64_t>(
+            std::llround(static_cast<double>(rec.frame_index - g) * st.frame_period_us));
+      truth.data.push_back(v);
+    }
+  }
+  try {
+    const sim::Track track = sim::vector_set_track(frames, truth, st.setup, a.carrier);
+    a.frames_used = track.used();
+    a.frames_excluded = track.excluded;
+    if (track.used() < 2) {
+      a.available = false;
+      r.notes.push_back("accuracy: carrier " + std::to_string(a.carrier) +
+                        " has fewer than 2 valid frames");
+      return;
+    }
+    const sim::TrackStats ts = sim::analyze_track(track);
+    a.available = true;
+    a.bias_x_mm = 1e3 * ts.x.bias;
+    a.bias_y_mm = 1e3 * ts.y.bias;
+    a.sigma_x_mm = 1e3 * ts.x.sigma;
+    a.sigma_y_mm = 1e3 * ts.y.sigma;
+    a.mean_mm = 1e3 * ts.mean_error;
+    a.p95_mm = 1e3 * ts.p95_error;
+    a.max_mm = 1e3 * ts.max_error;
+    a.t_s = track.t_s;
+    a.x_m = track.x_m;
+    a.y_m = track.y_m;
+    a.x_ref_m = track.x_ref_m;
+    a.y_ref_m = track.y_ref_m;
+    a.ok = !a.budget_mm || a.p95_mm <= *a.budget_mm;
+  } catch (const std::exception& e) {
+    a.available = false;
+    r.notes.push_back(std::string("accuracy not computed: ") + e.what());
+  }
+}
+
+void check_link(SetResult& r, const HarnessOptions& o) {
+  LinkResult& l = r.link;
+  l.fault_injection = o.fault_injection;
+  l.frames_received = 0;
+  for (const FrameRecord& rec : r.records)
+    if (rec.received) ++l.frames_received;
+  l.frames_lost = l.blocks_sent - l.frames_received;
+  if (l.board_status) {
+    const p::StatusMsg& s = *l.board_status;
+    // Blocks the board never got, and frames it sent that never arrived (every FRAME it sent
+    // that was not received: realtime's drain frames are received too, so they cancel).
+    const uint32_t lost_in =
+        l.blocks_sent > s.blocks_received ? l.blocks_sent - s.blocks_received : 0;
+    const uint32_t frames_heard = l.frames_received + r.timing.underruns + l.frames_after_run;
+    const uint32_t lost_out = s.frames_sent > frames_heard ? s.frames_sent - frames_heard : 0;
+    const uint32_t board_rx_errors = s.rx_crc + s.rx_truncated + s.rx_malformed + s.rx_oversized +
+                                     s.rx_unknown_type + s.rx_bad_length;
+    const bool in_explained = lost_in == 0 || board_rx_errors > 0 || s.block_gaps > 0;
+    const bool out_explained =
+        lost_out == 0 || l.host.rx_dropped() > 0 || l.host.board_seq_missing >= lost_out;
+    if (lost_in + lost_out == l.frames_lost && in_explained && out_explained)
+      l.frames_lost_accounted = l.frames_lost;
+    else
+      l.frames_lost_accounted = std::min(l.frames_lost, lost_in + lost_out);
+    r.notes.push_back("link: " + std::to_string(lost_in) + " blocks not received by the board, " +
+                      std::to_string(lost_out) + " board frames not received by the host");
+  }
+  if (!l.failure.empty())
+    l.ok = false;
+  else if (!o.fault_injection)
+    l.ok = l.frames_lost == 0 && l.naks_other == 0 && l.nak_fifo_full == 0;
+  else
+    l.ok = l.board_status.has_value() && l.frames_lost_accounted == l.frames_lost &&
+           l.frames_received > 0;
+}
+
+}  // namespace
+
+void evaluate(SetResult& r, const Stimulus& st, const HarnessOptions& o) {
+  r.frames_compared = r.frames_exact = r.frames_mismatched = 0;
+  r.divergences.clear();
+  if (r.mode != HilMode::Analog) check_bit_exact(r, st);
+  check_timing(r, st, o);
+  check_accuracy(r, st);
+  check_link(r, o);
+  if (!r.link.ok)
+    r.verdict = Verdict::Link;
+  else if (r.frames_mismatched > 0 ||
+           (r.mode == HilMode::Analog && r.frames_compared > r.frames_exact))
+    r.verdict = Verdict::Mismatch;
+  else if (!r.timing.cycles_ok || !r.timing.underrun_ok ||
+           (r.timing.period_checked && !r.timing.period_ok))
+    r.verdict = Verdict::Timing;
+  else if (!r.accuracy.ok)
+    r.verdict = Verdict::Accuracy;
+  else
+    r.verdict = Verdict::Pass;
+}
+
+SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
+                  const HarnessOptions& o) {
+  SetResult r;
+  r.name = st.name;
+  r.dir = st.dir;
+  r.mode = o.mode;
+  r.port = session.port();
+  r.board = board;
+  const size_t total = frames_to_stream(st, o);
+  r.records.resize(total);
+  for (size_t i = 0; i < total; ++i) r.records[i].frame_index = static_cast<uint32_t>(i);
+  RecordSink sink{r, o};
+  try {
+    configure(session, st);
+    if (o.mode == HilMode::Realtime)
+      run_realtime(session, st, o, r, total, sink);
+    else
+      run_lockstep(session, st, o, r, total, sink);
+    // Stop the board's clock first, so that STATUS counts every FRAME it will send; the FIFO's
+    // drain frames that came meanwhile are counted, not lost.
+    session.set_mode(p::kModeIdle, false);
+    session.poll();
+    while (const auto m = session.receive(std::chrono::milliseconds(0)))
+      if (m->type == p::msg::kFrame) ++r.link.frames_after_run;
+    r.link.board_status = session.get_status();
+  } catch (const Interrupted&) {
+    r.link.failure = "interrupted (Ctrl-C): the run is incomplete";
+    try {
+      session.set_mode(p::kModeIdle, false);
+    } catch (const SessionError&) {
+    }
+  } catch (const SessionError& e) {
+    r.link.failure = e.what();
+    r.link.disconnected = e.kind() == SessionErrorKind::Closed;
+  }
+  if (!r.link.failure.empty()) {
+    for (FrameRecord& rec : r.records)
+      if (!rec.received && rec.lost_reason.empty())
+        rec.lost_reason = "run ended: " + r.link.failure;
+  }
+  sink.upto(total);
+  r.link.host = session.counters();
+  evaluate(r, st, o);
+  r.complete = r.link.failure.empty();
+  return r;
+}
+
+}  // namespace hc::hil

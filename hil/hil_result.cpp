@@ -1,0 +1,46 @@
+#include "hil/hil_result.hpp"
+
+#include <algorithm>
+
+namespace hc::hil {
+
+const char* hil_mode_name(HilMode m) {
+  switch (m) {
+    case HilMode::Lockstep:
+      return "lockstep";
+    case HilMode::Realtime:
+      return "realtime";
+    case HilMode::Analog:
+      return "analog";
+  }
+  return "?";
+}
+
+const char* verdict_name(Verdict v) {
+  switch (v) {
+    case Verdict::Pass:
+      return "pass";
+    case Verdict::Mismatch:
+      return "mismatch";
+    case Verdict::Timing:
+      return "timing";
+    case Verdict::Accuracy:
+      return "accuracy";
+    case Verdict::Link:
+      return "link";
+  }
+  return "?";
+}
+
+int exit_code(const std::vector<Verdict>& verdicts) {
+  // Severity: a failed link makes every other check untrustworthy, then a wrong bit, then the
+  // clock, then the accuracy.
+  static const Verdict order[] = {Verdict::Link, Verdict::Mismatch, Verdict::Timing,
+                                  Verdict::Accuracy};
+  for (Verdict v : order)
+    if (std::find(verdicts.begin(), verdicts.end(), v) != verdicts.end())
+      return static_cast<int>(v);
+  return 0;
+}
+
+}  // namespace hc::hil

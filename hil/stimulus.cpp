@@ -1,0 +1,133 @@
+#include "hil/stimulus.hpp"
+
+#include <filesystem>
+
+namespace hc::hil {
+
+namespace p = hc::proto;
+
+namespace {
+
+std::string set_name(const vec::VectorSet& set, const std::string& dir) {
+  const auto& m = set.manifest();
+  if (m.contains("scenario") && m["scenario"].contains("name") && m["scenario"]["name"].is_string())
+    return m["scenario"]["name"].get<std::string>();
+  return std::filesystem::path(dir).filename().string();
+}
+
+double number_at(const nlohmann::json& j, const char* a, const char* b, const std::string& where) {
+  if (!j.contains(a) || !j[a].contains(b) || !j[a][b].is_number())
+    throw StimulusError(where + ": the manifest has no number " + a + "." + b);
+  return j[a][b].get<double>();
+}
+
+}  // namespace
+
+Stimulus load_stimulus(const std::string& dir) {
+  try {
+    const vec::VectorSet set(dir);
+    Stimulus s;
+    s.dir = dir;
+    s.name = set_name(set, dir);
+    const std::string where = dir + "/manifest.json";
+    if (!set.manifest().contains("firmware") || !set.has("frames"))
+      throw StimulusError(dir + ": no golden frames (manifest 'firmware' object, frames.csv): " +
+                          "regenerate it with this version (hypercube gen SCENARIO -o " + dir +
+                          " --overwrite)");
+    s.setup = sim::firmware_setup_from_json(set.manifest()["firmware"], where + ": firmware");
+    s.config = p::default_device_config();
+    s.config.pipeline = s.setup.config;
+    s.config.heading_source = p::kHeadingFromHost;  // each block carries its frame's heading
+    s.config.boot_mode = p::kModeIdle;
+    uint8_t first_bad = 0;
+    if (const uint8_t code = p::check_device_config(s.config, &first_bad); code != 0)
+      throw StimulusError(dir + ": its firmware configuration fails the board's check (code " +
+                          std::to_string(code) + ", item " + std::to_string(first_bad) +
+                          ", docs/protocol.md §5)");
+    s.frame_period_us = 1e6 * number_at(set.manifest(), "rates", "frame_samples", where) /
+                        number_at(set.manifest(), "rates", "fs_hz", where);
+
+    s.golden = set.load("frames");
+    s.truth = set.load("truth");
+    const vec::Table adc = set.load("adc");
+    const size_t c_frame = adc.col("frame"), c_channel = adc.col("channel"),
+                 c_code = adc.col("code");
+    const size_t g_frame = s.golden.col("frame"), g_heading = s.golden.col("heading_turns");
+    const size_t g_locked[2] = {sim::frames_col(0, "locked"), sim::frames_col(1, "locked")};
+    const size_t per_frame = static_cast<size_t>(fw::kChannels) * 10;  // the firmware schedule
+    const size_t frames = s.golden.rows();
+    if (adc.rows() != frames * per_frame)
+      throw StimulusError(dir + ": adc.csv has " + std::to_string(adc.rows()) +
+                          " conversions for " + std::to_string(frames) +
+                          " frames; the firmware's schedule takes " + std::to_string(per_frame) +
+                          " a frame (channel i mod 6, ten rounds): this set was generated with "
+                          "another ADC schedule and cannot be streamed to the board");
+    s.blocks.resize(frames);
+    for (size_t f = 0; f < frames; ++f) {
+      p::SamplesMsg& b = s.blocks[f];
+      b = p::SamplesMsg{};
+      if (s.golden.at(f, g_frame) != static_cast<int64_t>(f))
+        throw StimulusError(dir + ": frames.csv row " + std::to_string(f + 2) + " is frame " +
+                            std::to_string(s.golden.at(f, g_frame)) + ", expected " +
+                            std::to_string(f));
+      b.h.frame_index = static_cast<uint32_t>(f);
+      b.h.heading_turns = static_cast<uint32_t>(s.golden.at(f, g_heading));
+      b.h.lock_bits = static_cast<uint8_t>((s.golden.at(f, g_locked[0]) ? 1 : 0) |
+                                           (s.golden.at(f, g_locked[1]) ? 2 : 0));
+      b.h.count = static_cast<uint8_t>(per_frame);
+      for (size_t i = 0; i < per_frame; ++i) {
+        const size_t r = f * per_frame + i;
+        if (adc.at(r, c_frame) != static_cast<int64_t>(f) ||
+            adc.at(r, c_channel) != static_cast<int64_t>(i % fw::kChannels))
+          throw StimulusError(dir + ": adc.csv row " + std::to_string(r + 2) + " is frame " +
+                              std::to_string(adc.at(r, c_frame)) + " channel " +
+                              std::to_string(adc.at(r, c_channel)) +
+                              "; the firmware's schedule "
+                              "expects frame " +
+                              std::to_string(f) + " channel " + std::to_string(i % fw::kChannels));
+        const int64_t code = adc.at(r, c_code);
+        if (code < 0 || code > 1023)
+          throw StimulusError(dir + ": adc.csv row " + std::to_string(r + 2) + ": code " +
+                              std::to_string(code) + " is not a 10-bit code");
+        b.codes[i] = static_cast<uint16_t>(code);
+      }
+    }
+    if (s.truth.rows() != frames)
+      throw StimulusError(dir + ": truth.csv has " + std::to_string(s.truth.rows()) + " rows for " +
+                          std::to_string(frames) + " frames");
+    const auto& m = set.manifest();
+    if (m.contains("accuracy") && m["accuracy"].is_object()) {
+      const auto& a = m["accuracy"];
+      if (a.contains("budget_p95_mm") && a["budget_p95_mm"].is_number())
+        s.budget_mm = a["budget_p95_mm"].get<double>();
+      if (a.contains("carrier") && a["carrier"].is_number_integer())
+        s.accuracy_carrier = a["carrier"].get<int>();
+      if (a.contains("paper_sigma_mm") && a["paper_sigma_mm"].is_array() &&
+          a["paper_sigma_mm"].size() == 2)
+        s.paper_sigma_mm = std::array<double, 2>{a["paper_sigma_mm"][0].get<double>(),
+                                                 a["paper_sigma_mm"][1].get<double>()};
+      if (s.accuracy_carrier < 0 || s.accuracy_carrier >= fw::kCarriers)
+        throw StimulusError(where + ": accuracy.carrier must be 0 or 1");
+    }
+    return s;
+  } catch (const vec::VectorSetError& e) {
+    throw StimulusError(e.what());
+  } catch (const nlohmann::json::exception& e) {
+    throw StimulusError(dir + "/manifest.json: " + e.what());
+  }
+}
+
+proto::CarrierResult golden_carrier(const Stimulus& s, size_t frame, int carrier) {
+  const auto v = [&](const char* field) {
+    return s.golden.at(frame, sim::frames_col(carrier, field));
+  };
+  p::CarrierResult r{};
+  r.flags = static_cast<uint8_t>(v("flags"));
+  r.s_phi_q29 = static_cast<int32_t>(v("s_phi_q29"));
+  r.s_psi_q29 = static_cast<int32_t>(v("s_psi_q29"));
+  r.x_um = static_cast<int32_t>(v("x_um"));
+  r.y_um = static_cast<int32_t>(v("y_um"));
+  return r;
+}
+
+}  // namespace hc::hil
