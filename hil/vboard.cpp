@@ -19,6 +19,7 @@
 
 extern "C" {
 #include <avr_adc.h>
+#include <avr_ioport.h>
 #include <avr_uart.h>
 #include <sim_avr.h>
 #include <sim_elf.h>
@@ -46,6 +47,27 @@ constexpr uint8_t kAdcChannels = 16;
 constexpr uint8_t kSimavrAdcChannels = 8;  // simavr 1.6: adc_values[8], ADC_IRQ_ADC0..7 only
 constexpr size_t kRxHold = 256;            // host bytes read ahead of the UART FIFO
 constexpr size_t kTxCap = 1u << 20;        // board bytes waiting for a slow client
+constexpr uint8_t kMegaPins = 70;
+constexpr uint8_t kPorts = 11;  // A..L without I
+// Data-space address of PINx for port index 0..10 (A..L, no I; datasheet register summary).
+constexpr uint16_t kPinAddr[kPorts] = {0x20, 0x23,  0x26,  0x29,  0x2C, 0x2F,
+                                       0x32, 0x100, 0x103, 0x106, 0x109};
+constexpr char kPortLetter[kPorts] = {'A', 'B', 'C', 'D', 'E', 'F', 'G', 'H', 'J', 'K', 'L'};
+// Arduino Mega 2560 digital pin -> port index << 3 | bit (the board's schematic; the same table
+// as firmware/avr/slot_timer.cpp's kPinMap).
+constexpr uint8_t kMegaPinMap[kMegaPins] = {
+    4 << 3 | 0,  4 << 3 | 1,  4 << 3 | 4,  4 << 3 | 5,  6 << 3 | 5,  4 << 3 | 3,   // 0..5
+    7 << 3 | 3,  7 << 3 | 4,  7 << 3 | 5,  7 << 3 | 6,  1 << 3 | 4,  1 << 3 | 5,   // 6..11
+    1 << 3 | 6,  1 << 3 | 7,  8 << 3 | 1,  8 << 3 | 0,  7 << 3 | 1,  7 << 3 | 0,   // 12..17
+    3 << 3 | 3,  3 << 3 | 2,  3 << 3 | 1,  3 << 3 | 0,  0 << 3 | 0,  0 << 3 | 1,   // 18..23
+    0 << 3 | 2,  0 << 3 | 3,  0 << 3 | 4,  0 << 3 | 5,  0 << 3 | 6,  0 << 3 | 7,   // 24..29
+    2 << 3 | 7,  2 << 3 | 6,  2 << 3 | 5,  2 << 3 | 4,  2 << 3 | 3,  2 << 3 | 2,   // 30..35
+    2 << 3 | 1,  2 << 3 | 0,  3 << 3 | 7,  6 << 3 | 2,  6 << 3 | 1,  6 << 3 | 0,   // 36..41
+    10 << 3 | 7, 10 << 3 | 6, 10 << 3 | 5, 10 << 3 | 4, 10 << 3 | 3, 10 << 3 | 2,  // 42..47
+    10 << 3 | 1, 10 << 3 | 0, 1 << 3 | 3,  1 << 3 | 2,  1 << 3 | 1,  1 << 3 | 0,   // 48..53
+    5 << 3 | 0,  5 << 3 | 1,  5 << 3 | 2,  5 << 3 | 3,  5 << 3 | 4,  5 << 3 | 5,   // 54..59 A0..
+    5 << 3 | 6,  5 << 3 | 7,  9 << 3 | 0,  9 << 3 | 1,  9 << 3 | 2,  9 << 3 | 3,   // 60..65 A8..
+    9 << 3 | 4,  9 << 3 | 5,  9 << 3 | 6,  9 << 3 | 7};                            // 66..69
 
 std::atomic<int> g_log_level{LOG_ERROR};
 
@@ -82,6 +104,25 @@ const char* state_name(int s) {
   }
 }
 
+void check_drive_pin(uint8_t pin) {
+  if (pin >= kMegaPins)
+    throw VBoardError("pin " + std::to_string(pin) + " out of range (the Mega has pins 0..69)");
+  if (pin < 2)
+    throw VBoardError("pin " + std::to_string(pin) +
+                      " is UART0 (the link): digital inputs can be driven on pins 2..69");
+}
+
+void check_adc_events(const std::vector<AdcEvent>& events) {
+  for (const auto& e : events)
+    if (e.channel >= kAdcChannels)
+      throw VBoardError("ADC schedule: channel " + std::to_string(e.channel) +
+                        " out of range (the ATmega2560 has ADC0..ADC15)");
+}
+
+void check_pin_events(const std::vector<PinEvent>& events) {
+  for (const auto& e : events) check_drive_pin(e.pin);
+}
+
 void check_elf(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec))
@@ -110,6 +151,12 @@ AdcEvent adc_event_at_time(double seconds, uint8_t channel, uint32_t millivolts,
   if (!(seconds >= 0.0) || !std::isfinite(seconds))
     throw VBoardError("ADC event time must be a finite number of seconds >= 0");
   return AdcEvent{static_cast<uint64_t>(std::llround(seconds * frequency_hz)), channel, millivolts};
+}
+
+MegaPin mega_pin(uint8_t pin) {
+  if (pin >= kMegaPins)
+    throw VBoardError("pin " + std::to_string(pin) + " out of range (the Mega has pins 0..69)");
+  return MegaPin{kPortLetter[kMegaPinMap[pin] >> 3], static_cast<uint8_t>(kMegaPinMap[pin] & 7u)};
 }
 
 std::string default_bootloader_hex() {
@@ -141,10 +188,28 @@ struct VBoard::Sim {
   void *simavr_read_l_param = nullptr, *simavr_read_h_param = nullptr;
   bool xoff = true;  // no room until the UART says so (RXEN with an empty FIFO raises XON)
   bool baud_written = false;
-  std::deque<uint8_t> rx;          // host -> board
-  std::vector<uint8_t> tx;         // board -> host
-  std::vector<AdcEvent> schedule;  // sorted by cycle; [next, end) still to apply
+  std::deque<uint8_t> rx;   // host -> board
+  std::vector<uint8_t> tx;  // board -> host
+  // One scheduled change: an ADC input's millivolts or a pin's level.
+  struct Ev {
+    uint64_t cycle = 0;
+    bool pin = false;    // else ADC
+    uint8_t target = 0;  // ADC input or Mega pin
+    uint32_t value = 0;  // millivolts or level
+  };
+  std::vector<Ev> schedule;  // sorted by cycle; [next, end) still to apply
   size_t next = 0;
+  uint32_t cur_mv[kAdcChannels] = {};  // every input's millivolts now (for the trace)
+  avr_irq_t* pin_irq[kMegaPins] = {};
+  // The armed trigger: its events wait here (cycles relative) until the register write.
+  bool trigger_armed = false;
+  ScheduleTrigger trigger{};
+  std::vector<Ev> trigger_events;
+  struct WriteHook {
+    Sim* sim;
+    uint16_t addr;
+  };
+  std::deque<WriteHook> hooks;  // stable addresses for the irq callbacks' params
 
   void feed() {
     while (!xoff && !rx.empty()) {
@@ -160,10 +225,72 @@ struct VBoard::Sim {
       avr_raise_irq(adc[e.channel], e.millivolts);
     else
       high_mv[e.channel - kSimavrAdcChannels] = e.millivolts;
+    cur_mv[e.channel] = e.millivolts;
     owner->adc_applied_.fetch_add(1);
+  }
+  void apply_pin(const PinEvent& e) { avr_raise_irq(pin_irq[e.pin], e.high ? 1 : 0); }
+  void apply(const Ev& e) {
+    if (e.pin)
+      apply_pin(PinEvent{e.cycle, e.target, e.value != 0});
+    else
+      apply(AdcEvent{e.cycle, e.target, e.value});
+  }
+  static Ev ev(const AdcEvent& e) { return Ev{e.cycle, false, e.channel, e.millivolts}; }
+  static Ev ev(const PinEvent& e) { return Ev{e.cycle, true, e.pin, e.high ? 1u : 0u}; }
+  void snapshot_pins() {
+    for (uint8_t p = 0; p < kPorts; ++p) owner->pin_regs_[p].store(avr->data[kPinAddr[p]]);
+  }
+
+  // Trigger: hook the register's writes once (iomem irq, unfiltered so a repeated value is seen).
+  void arm_trigger(const ScheduleTrigger& t, std::vector<Ev> events) {
+    const bool hooked = std::any_of(hooks.begin(), hooks.end(),
+                                    [&](const WriteHook& h) { return h.addr == t.data_addr; });
+    if (!hooked) {
+      hooks.push_back(WriteHook{this, t.data_addr});
+      avr_irq_t* irq = avr_iomem_getirq(avr, t.data_addr, nullptr, AVR_IOMEM_IRQ_ALL);
+      avr_irq_set_flags(irq, static_cast<uint8_t>(avr_irq_get_flags(irq) & ~IRQ_FLAG_FILTERED));
+      avr_irq_register_notify(irq, on_write, &hooks.back());
+    }
+    trigger = t;
+    trigger_events = std::move(events);
+    trigger_armed = true;
+  }
+  static void on_write(avr_irq_t*, uint32_t value, void* param) {
+    auto* h = static_cast<WriteHook*>(param);
+    Sim* s = h->sim;
+    if (!s->trigger_armed || s->trigger.data_addr != h->addr || !(value & s->trigger.mask)) return;
+    s->trigger_armed = false;
+    const uint64_t c0 = s->avr->cycle;
+    s->owner->trigger_cycle_.store(static_cast<int64_t>(c0));
+    for (auto& e : s->trigger_events) e.cycle += c0;
+    s->add_schedule(std::move(s->trigger_events));
+    s->trigger_events.clear();
+    s->arm_timer();
+  }
+
+  // The trace: every ADCL read (called after the read handler latched ADCL/ADCH).
+  void trace_read() {
+    if (!owner->trace_on_.load(std::memory_order_relaxed)) return;
+    const uint8_t admux = avr->data[kAdmux];
+    const uint8_t mux = admux & 0x1Fu;
+    AdcRead r;
+    r.cycle = avr->cycle;
+    r.input = mux < 8 ? static_cast<uint8_t>(mux | ((avr->data[kAdcsrb] & kMux5) ? 8u : 0u))
+                      : kAdcReadNotSingleEnded;
+    r.millivolts = r.input < kAdcChannels ? cur_mv[r.input] : 0;
+    r.vref_mv = vref();
+    uint32_t code = avr->data[kAdcl] | (static_cast<uint32_t>(avr->data[kAdch]) << 8);
+    if (admux & kAdlar) code >>= 6;
+    r.code = static_cast<uint16_t>(code & 0x3FFu);
+    std::lock_guard<std::mutex> l(owner->trace_mu_);
+    if (owner->trace_.size() >= VBoard::kAdcTraceCap)
+      owner->trace_dropped_.fetch_add(1);
+    else
+      owner->trace_.push_back(r);
   }
 
   static avr_cycle_count_t on_timer(avr_t* avr, avr_cycle_count_t, void* param) {
+    // Applies every event due at or before now; returns the next event's cycle (0 = none).
     auto* s = static_cast<Sim*>(param);
     while (s->next < s->schedule.size() && s->schedule[s->next].cycle <= avr->cycle)
       s->apply(s->schedule[s->next++]);
@@ -179,13 +306,12 @@ struct VBoard::Sim {
                                on_timer, this);
   }
 
-  void add_schedule(std::vector<AdcEvent> ev) {
+  void add_schedule(std::vector<Ev> ev) {
     // Keep what was applied; merge the rest with the new events, stable by cycle.
-    std::vector<AdcEvent> rest(schedule.begin() + static_cast<std::ptrdiff_t>(next),
-                               schedule.end());
+    std::vector<Ev> rest(schedule.begin() + static_cast<std::ptrdiff_t>(next), schedule.end());
     rest.insert(rest.end(), ev.begin(), ev.end());
     std::stable_sort(rest.begin(), rest.end(),
-                     [](const AdcEvent& a, const AdcEvent& b) { return a.cycle < b.cycle; });
+                     [](const Ev& a, const Ev& b) { return a.cycle < b.cycle; });
     schedule = std::move(rest);
     next = 0;
   }
@@ -198,11 +324,15 @@ struct VBoard::Sim {
   }
   // The same transfer as simavr's for ADC0..7 (simavr_adc_code), the same reference choice
   // (REFS1:0 = AREF, AVCC, 1.1 V, 2.56 V) and ADLAR, latched on the ADCL read like simavr.
-  void latch_high(int ch) {
+  // The reference REFS1:0 selects: AREF, AVCC, 1.1 V, 2.56 V (simavr's 3300 mV if unset).
+  uint32_t vref() const {
     static const uint32_t kInternal[4] = {0, 0, 1100, 2560};
     const uint8_t refs = static_cast<uint8_t>(avr->data[kAdmux] >> 6);
-    const uint32_t vref = refs == 0 ? avr->aref : refs == 1 ? avr->avcc : kInternal[refs];
-    uint32_t code = simavr_adc_code(high_mv[ch - kSimavrAdcChannels], vref ? vref : 3300);
+    const uint32_t v = refs == 0 ? avr->aref : refs == 1 ? avr->avcc : kInternal[refs];
+    return v ? v : 3300;
+  }
+  void latch_high(int ch) {
+    uint32_t code = simavr_adc_code(high_mv[ch - kSimavrAdcChannels], vref());
     if (avr->data[kAdmux] & kAdlar) code <<= 6;
     avr->data[kAdcl] = static_cast<uint8_t>(code & 0xFFu);
     avr->data[kAdch] = static_cast<uint8_t>(code >> 8);
@@ -211,9 +341,15 @@ struct VBoard::Sim {
   static uint8_t read_adcl(avr_t* avr, avr_io_addr_t addr, void* param) {
     auto* s = static_cast<Sim*>(param);
     const int ch = s->high_channel();
-    if (ch < 0) return s->simavr_read_l(avr, addr, s->simavr_read_l_param);
-    s->latch_high(ch);
-    return avr->data[addr];
+    uint8_t v = 0;
+    if (ch < 0) {
+      v = s->simavr_read_l(avr, addr, s->simavr_read_l_param);
+    } else {
+      s->latch_high(ch);
+      v = avr->data[addr];
+    }
+    s->trace_read();
+    return v;
   }
   static uint8_t read_adch(avr_t* avr, avr_io_addr_t addr, void* param) {
     auto* s = static_cast<Sim*>(param);
@@ -262,10 +398,7 @@ VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make
                         ": no such file (Debian: apt-get install arduino-core-avr)");
   }
   if (config_.frequency_hz == 0) throw VBoardError("virtual board: frequency must be > 0 Hz");
-  for (const auto& e : config_.adc_schedule)
-    if (e.channel >= kAdcChannels)
-      throw VBoardError("ADC schedule: channel " + std::to_string(e.channel) +
-                        " out of range (the ATmega2560 has ADC0..ADC15)");
+  check_adc_events(config_.adc_schedule);
   realtime_.store(config_.realtime);
   reset_on_open_.store(config_.reset_on_open);
 
@@ -347,6 +480,12 @@ VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make
   for (uint8_t c = 0; c < kSimavrAdcChannels; ++c)
     s.adc[c] = avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + c);
   if (!s.uart_in || !s.adc[0]) fail("libsimavr: the atmega2560 core lacks UART0 or ADC irqs");
+  for (uint8_t pin = 2; pin < kMegaPins; ++pin) {
+    const MegaPin mp = mega_pin(pin);
+    s.pin_irq[pin] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(mp.port), IOPORT_IRQ_PIN0 + mp.bit);
+    if (!s.pin_irq[pin])
+      fail(std::string("libsimavr: the atmega2560 core lacks I/O port ") + mp.port);
+  }
   // ADC8..15: wrap simavr's ADCL/ADCH read handlers (replaced in place, as avr_register_io_read
   // would, without its "already registered" warning).
   auto& io_l = avr->io[AVR_DATA_TO_IO(kAdcl)].r;
@@ -360,7 +499,11 @@ VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make
   io_l.param = &s;
   io_h.c = Sim::read_adch;
   io_h.param = &s;
-  s.add_schedule(config_.adc_schedule);
+  {
+    std::vector<Sim::Ev> ev;
+    for (const auto& e : config_.adc_schedule) ev.push_back(Sim::ev(e));
+    s.add_schedule(std::move(ev));
+  }
 
   // The pty: raw, so the line discipline never echoes or translates the link's bytes. The
   // slave is closed again at once: the master then reports POLLHUP exactly while no client has
@@ -423,12 +566,48 @@ void VBoard::set_adc_mv(uint8_t channel, uint32_t millivolts) {
 }
 
 void VBoard::schedule_adc(const std::vector<AdcEvent>& events) {
-  for (const auto& e : events)
-    if (e.channel >= kAdcChannels)
-      throw VBoardError("ADC schedule: channel " + std::to_string(e.channel) +
-                        " out of range (the ATmega2560 has ADC0..ADC15)");
+  check_adc_events(events);
   std::lock_guard<std::mutex> l(mu_);
   pending_schedule_.insert(pending_schedule_.end(), events.begin(), events.end());
+}
+
+std::vector<AdcRead> VBoard::drain_adc_trace() {
+  std::vector<AdcRead> out;
+  std::lock_guard<std::mutex> l(trace_mu_);
+  out.swap(trace_);
+  return out;
+}
+
+void VBoard::set_pin(uint8_t pin, bool high) {
+  check_drive_pin(pin);
+  std::lock_guard<std::mutex> l(mu_);
+  pending_pins_now_.push_back(PinEvent{0, pin, high});
+}
+
+void VBoard::schedule_pins(const std::vector<PinEvent>& events) {
+  check_pin_events(events);
+  std::lock_guard<std::mutex> l(mu_);
+  pending_pins_.insert(pending_pins_.end(), events.begin(), events.end());
+}
+
+bool VBoard::pin_level(uint8_t pin) const {
+  const MegaPin mp = mega_pin(pin);
+  const size_t port = static_cast<size_t>(
+      std::find(std::begin(kPortLetter), std::end(kPortLetter), mp.port) - std::begin(kPortLetter));
+  return (pin_regs_[port].load() >> mp.bit) & 1u;
+}
+
+void VBoard::schedule_at_trigger(const ScheduleTrigger& trigger, const std::vector<AdcEvent>& adc,
+                                 const std::vector<PinEvent>& pins) {
+  check_adc_events(adc);
+  check_pin_events(pins);
+  if (trigger.mask == 0)
+    throw VBoardError("schedule trigger: the mask is 0 (no write could ever fire it)");
+  if (trigger.data_addr < 0x20 || trigger.data_addr >= 0x200)
+    throw VBoardError("schedule trigger: data address " + std::to_string(trigger.data_addr) +
+                      " is not an I/O register (0x20..0x1FF)");
+  std::lock_guard<std::mutex> l(mu_);
+  pending_trigger_ = PendingTrigger{trigger, adc, pins};
 }
 
 void VBoard::reset() {
@@ -520,10 +699,24 @@ void VBoard::run() {
       std::lock_guard<std::mutex> l(mu_);
       for (const auto& e : pending_now_) s.apply(e);
       pending_now_.clear();
-      if (!pending_schedule_.empty()) {
-        s.add_schedule(std::move(pending_schedule_));
+      for (const auto& e : pending_pins_now_) s.apply_pin(e);
+      pending_pins_now_.clear();
+      if (!pending_schedule_.empty() || !pending_pins_.empty()) {
+        std::vector<Sim::Ev> ev;
+        for (const auto& e : pending_schedule_) ev.push_back(Sim::ev(e));
+        for (const auto& e : pending_pins_) ev.push_back(Sim::ev(e));
+        s.add_schedule(std::move(ev));
         pending_schedule_.clear();
+        pending_pins_.clear();
         s.arm_timer();
+      }
+      if (pending_trigger_) {
+        std::vector<Sim::Ev> ev;
+        for (const auto& e : pending_trigger_->adc) ev.push_back(Sim::ev(e));
+        for (const auto& e : pending_trigger_->pins) ev.push_back(Sim::ev(e));
+        trigger_cycle_.store(-1);
+        s.arm_trigger(pending_trigger_->trigger, std::move(ev));
+        pending_trigger_.reset();
       }
     }
     if (reset_request_.exchange(false)) do_reset();
@@ -538,6 +731,7 @@ void VBoard::run() {
       if (state == cpu_Done || state == cpu_Crashed) break;
     }
     cycles_.store(avr->cycle);
+    s.snapshot_pins();
     cpu_state_.store(state);
     baud_.store(s.baud());
     if (state == cpu_Done) {

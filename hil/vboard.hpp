@@ -18,6 +18,15 @@
 //   wraps simavr's ADCL/ADCH read handlers and converts with the same transfer
 //   (simavr_adc_code). vcc, avcc and aref are set (5000 mV by default); simavr's ADC reads 0
 //   without them.
+// * ADC trace (set_adc_trace): every conversion result the firmware reads (each ADCL read), as
+//   {cycle, input, millivolts in effect, code}, for the host to drain (drain_adc_trace).
+// * Digital inputs: a Mega pin (2..69, the board's numbering: mega_pin) driven high or low now
+//   (set_pin) or from a schedule in emulated cycles (schedule_pins), through simavr's I/O port
+//   pin irqs (the PINx bit the firmware reads while the pin is an input).
+// * Trigger-relative schedules (schedule_at_trigger): ADC and pin events whose cycles count from
+//   the first write of a chosen I/O register with chosen bits set, e.g. Timer1's clock select
+//   (kTimer1StartTrigger): the analog mode's injection then sits on the firmware's own slot
+//   grid however late the host's SET_MODE reached the board.
 // * Speed: free-running (as fast as the host allows; the firmware's sleep is fast-forwarded to
 //   the next timer event) or throttled to real time (emulated time never runs ahead of the wall
 //   clock by more than 1 ms).
@@ -34,6 +43,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -52,6 +62,44 @@ struct AdcEvent {
   uint8_t channel = 0;
   uint32_t millivolts = 0;
 };
+
+// One ADC result the firmware read: at emulated cycle `cycle` (the ADCL read), single-ended input
+// `input` (0..15; kAdcReadNotSingleEnded for differential, gain or internal inputs), the
+// millivolts that input had then, the reference in use and the 10-bit code returned.
+struct AdcRead {
+  uint64_t cycle = 0;
+  uint8_t input = 0;
+  uint32_t millivolts = 0;
+  uint32_t vref_mv = 0;
+  uint16_t code = 0;
+};
+inline constexpr uint8_t kAdcReadNotSingleEnded = 0xFF;
+
+// One digital input change: from emulated cycle `cycle` on, Mega pin `pin` is at `high`.
+struct PinEvent {
+  uint64_t cycle = 0;
+  uint8_t pin = 0;
+  bool high = false;
+};
+
+// A Mega 2560 pin (0..69, A0..A15 = 54..69) on the ATmega2560: port letter 'A'..'L' (no 'I')
+// and bit, from the board's schematic (the same map as firmware/avr/slot_timer.cpp): pin 2 =
+// PE4, 3 = PE5, 13 = PB7, 54 = PF0, 69 = PK7. Throws VBoardError for pin > 69.
+struct MegaPin {
+  char port = 'A';
+  uint8_t bit = 0;
+};
+MegaPin mega_pin(uint8_t pin);
+
+// "Cycle 0" of a trigger-relative schedule: the first write of data-space address `data_addr`
+// whose value has a bit of `mask` set, after the schedule took effect.
+struct ScheduleTrigger {
+  uint16_t data_addr = 0;
+  uint8_t mask = 0;
+};
+// TCCR1B (0x81) written with a clock select CS12:0 != 0: Timer1 starts. The project firmware
+// does this once per SET_MODE live / real time (slot_timer_start, TCNT1 = 0 just before).
+inline constexpr ScheduleTrigger kTimer1StartTrigger{0x81, 0x07};
 
 // The same event at an emulated time in seconds (rounded to the nearest cycle).
 AdcEvent adc_event_at_time(double seconds, uint8_t channel, uint32_t millivolts,
@@ -120,6 +168,35 @@ class VBoard {
 
   void set_adc_mv(uint8_t channel, uint32_t millivolts);   // throws VBoardError for channel > 7
   void schedule_adc(const std::vector<AdcEvent>& events);  // adds to the schedule
+  // The ADC trace: off by default; while on, every ADCL read is recorded (up to kAdcTraceCap
+  // reads waiting; beyond that they are counted in adc_trace_dropped()). drain returns the
+  // reads recorded so far, in order, and empties the buffer.
+  static constexpr size_t kAdcTraceCap = size_t{1} << 21;
+  void set_adc_trace(bool on) { trace_on_.store(on); }
+  bool adc_trace() const { return trace_on_.load(); }
+  std::vector<AdcRead> drain_adc_trace();
+  uint64_t adc_trace_dropped() const { return trace_dropped_.load(); }
+
+  // Digital inputs, pins 2..69 (0 and 1 are UART0: refused with VBoardError). set_pin applies at
+  // the next 1 ms chunk boundary, schedule_pins at the events' cycles (like the ADC).
+  void set_pin(uint8_t pin, bool high);
+  void schedule_pins(const std::vector<PinEvent>& events);
+  // The level at pin `pin` (0..69) as of the last 1 ms chunk boundary: the external level the
+  // board drives (the PINx register's raw bit; the firmware sees it while the pin is an input).
+  bool pin_level(uint8_t pin) const;
+
+  // ADC and pin events with cycles counted from the trigger (see ScheduleTrigger), armed at the
+  // next chunk boundary (so before any byte written to the pty after this call reaches the
+  // firmware). A later call replaces a trigger that has not fired yet.
+  void schedule_at_trigger(const ScheduleTrigger& trigger, const std::vector<AdcEvent>& adc,
+                           const std::vector<PinEvent>& pins);
+  // The cycle at which the last armed trigger fired, if it did.
+  std::optional<uint64_t> trigger_cycle() const {
+    const int64_t c = trigger_cycle_.load();
+    return c < 0 ? std::nullopt : std::optional<uint64_t>(static_cast<uint64_t>(c));
+  }
+  const VBoardConfig& config() const { return config_; }
+
   void set_realtime(bool on) { realtime_.store(on); }
   void set_reset_on_open(bool on) { reset_on_open_.store(on); }
   void reset();  // resets the AVR (the reset button) at the next instruction boundary
@@ -154,9 +231,22 @@ class VBoard {
       resets_{0}, adc_applied_{0};
   std::atomic<uint32_t> baud_{0};
   std::atomic<int> cpu_state_{-1};
-  mutable std::mutex mu_;  // guards the pending ADC changes and failure_
+  mutable std::mutex mu_;  // guards the pending ADC and pin changes, the trigger and failure_
   std::vector<AdcEvent> pending_now_, pending_schedule_;
+  std::vector<PinEvent> pending_pins_now_, pending_pins_;
+  struct PendingTrigger {
+    ScheduleTrigger trigger;
+    std::vector<AdcEvent> adc;
+    std::vector<PinEvent> pins;
+  };
+  std::optional<PendingTrigger> pending_trigger_;
   std::string failure_;
+  std::atomic<bool> trace_on_{false};
+  std::atomic<uint64_t> trace_dropped_{0};
+  std::atomic<int64_t> trigger_cycle_{-1};
+  std::atomic<uint8_t> pin_regs_[11] = {};  // raw PINA..PINL (no I) at the last chunk boundary
+  std::mutex trace_mu_;
+  std::vector<AdcRead> trace_;
 };
 
 }  // namespace hc::hil
