@@ -71,3 +71,18 @@ set_tests_properties(hil.cli.vboard_adc_channel_out_of_range_is_refused PROPERTI
 add_test(NAME hil.cli.ports_lists_ports_or_says_there_are_none COMMAND hypercube ports)
 set_tests_properties(hil.cli.ports_lists_ports_or_says_there_are_none PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "^/dev/|no serial ports found")
+
+# Analog mode on the real firmware (label hil, a few seconds): tests/hil/analog_hil_check.cpp
+# injects 1 s of committed vector sets into the virtual board's ADC pins and lock lines.
+if(HC_FIRMWARE_ELF)
+  add_executable(analog_hil_check ${CMAKE_CURRENT_SOURCE_DIR}/hil/analog_hil_check.cpp)
+  target_link_libraries(analog_hil_check PRIVATE hc_hil GTest::gtest GTest::gtest_main hc_warnings)
+  target_include_directories(analog_hil_check PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(analog_hil_check PRIVATE HC_FIRMWARE_ELF="${HC_FIRMWARE_ELF}"
+                                                      HC_VECTOR_SETS="${PROJECT_SOURCE_DIR}/vectors/sets")
+  if(TARGET firmware)
+    add_dependencies(analog_hil_check firmware)
+  endif()
+  gtest_discover_tests(analog_hil_check TEST_PREFIX hil. PROPERTIES LABELS hil TIMEOUT 120
+                       DISCOVERY_TIMEOUT 60)
+endif()
