@@ -204,6 +204,184 @@ inline int32_t mul16x16(int16_t a, int16_t b) {
   return static_cast<int32_t>(a) * static_cast<int32_t>(b);
 }
 
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+// AVR only: 64-bit products and sums held as two uint32 words (lo = bits 0..31, hi = bits
+// 32..63, two's complement), so that no int64 arithmetic of avr-gcc (library calls for shifts,
+// adds and compares) follows a product. The words are ordinary register operands, so the
+// compiler allocates them; the asm reaches each byte with the A..D operand modifiers. Every
+// routine is the exact integer of the generic expression named in its comment (mod 2^64), and is
+// checked against it by tests/avr/fixed_avr_check.cpp in simavr
+// (CTest AvrRun.FixedAvrPathsMatchGenericInSimavr).
+namespace avr {
+
+// Always inlined: an outlined call would pass the words through memory (pointer outputs).
+#define HC_AVR_INLINE inline __attribute__((always_inline))
+
+// Byte products a_i b_j (MUL, into r1:r0) added at bytes k and k + 1 of the accumulator, the
+// carry run to byte 7 through %[z] (a zeroed register). The unsigned product of the bit
+// patterns; the signed one follows by the correction of mul32x32 (subtract b 2^32 when a < 0,
+// a 2^32 when b < 0).
+#define HC_AVR_ADC7 "adc %D[h], %[z]\n\t"
+#define HC_AVR_ADC6 "adc %C[h], %[z]\n\t" HC_AVR_ADC7
+#define HC_AVR_ADC5 "adc %B[h], %[z]\n\t" HC_AVR_ADC6
+#define HC_AVR_ADC4 "adc %A[h], %[z]\n\t" HC_AVR_ADC5
+#define HC_AVR_ADC3 "adc %D[l], %[z]\n\t" HC_AVR_ADC4
+#define HC_AVR_ADC2 "adc %C[l], %[z]\n\t" HC_AVR_ADC3
+#define HC_AVR_SBC7 "sbc %D[h], %[z]\n\t"
+#define HC_AVR_SBC6 "sbc %C[h], %[z]\n\t" HC_AVR_SBC7
+#define HC_AVR_SBC5 "sbc %B[h], %[z]\n\t" HC_AVR_SBC6
+#define HC_AVR_SBC4 "sbc %A[h], %[z]\n\t" HC_AVR_SBC5
+#define HC_AVR_SBC3 "sbc %D[l], %[z]\n\t" HC_AVR_SBC4
+#define HC_AVR_SBC2 "sbc %C[l], %[z]\n\t" HC_AVR_SBC3
+// mul a_i b_j; acc[k..7] += r1:r0 (ai, bj: operand modifiers A..D; lk, lk1: the bytes k, k + 1)
+#define HC_AVR_ADDP(ai, bj, lk, lk1, carry) \
+  "mul %" ai "[a], %" bj "[b]\n\tadd " lk ", r0\n\tadc " lk1 ", r1\n\t" carry
+#define HC_AVR_SUBP(ai, bj, lk, lk1, borrow) \
+  "mul %" ai "[a], %" bj "[b]\n\tsub " lk ", r0\n\tsbc " lk1 ", r1\n\t" borrow
+// The twelve off-diagonal byte products, added (mul32x32 and mac) or subtracted (msc).
+// clang-format off
+#define HC_AVR_OFFDIAG(P, C)                 \
+  P("A", "B", "%B[l]", "%C[l]", C##3)        \
+  P("B", "A", "%B[l]", "%C[l]", C##3)        \
+  P("A", "C", "%C[l]", "%D[l]", C##4)        \
+  P("C", "A", "%C[l]", "%D[l]", C##4)        \
+  P("A", "D", "%D[l]", "%A[h]", C##5)        \
+  P("D", "A", "%D[l]", "%A[h]", C##5)        \
+  P("B", "C", "%D[l]", "%A[h]", C##5)        \
+  P("C", "B", "%D[l]", "%A[h]", C##5)        \
+  P("B", "D", "%A[h]", "%B[h]", C##6)        \
+  P("D", "B", "%A[h]", "%B[h]", C##6)        \
+  P("C", "D", "%B[h]", "%C[h]", C##7)        \
+  P("D", "C", "%B[h]", "%C[h]", C##7)
+// The four diagonal ones (mac and msc; mul32x32 places them by MOVW).
+#define HC_AVR_DIAG(P, C)                    \
+  P("A", "A", "%A[l]", "%B[l]", C##2)        \
+  P("B", "B", "%C[l]", "%D[l]", C##4)        \
+  P("C", "C", "%A[h]", "%B[h]", C##6)        \
+  P("D", "D", "%C[h]", "%D[h]", "")
+// hi -= b when a < 0, hi -= a when b < 0 (SUB/SBC); the msc form adds them back (ADD/ADC).
+#define HC_AVR_SIGNFIX(op, opc)                                               \
+  "sbrs %D[a], 7\n\trjmp 1f\n\t"                                             \
+  op " %A[h], %A[b]\n\t" opc " %B[h], %B[b]\n\t"                              \
+  opc " %C[h], %C[b]\n\t" opc " %D[h], %D[b]\n\t"                             \
+  "1:\n\tsbrs %D[b], 7\n\trjmp 2f\n\t"                                      \
+  op " %A[h], %A[a]\n\t" opc " %B[h], %B[a]\n\t"                              \
+  opc " %C[h], %C[a]\n\t" opc " %D[h], %D[a]\n\t"                             \
+  "2:\n\t"
+// clang-format on
+
+// (hi:lo) = a * b (mul32x32_generic). The four diagonal products land by MOVW, no adds.
+HC_AVR_INLINE void mul_words(int32_t a, int32_t b, uint32_t* lo, uint32_t* hi) {
+  uint32_t l;
+  uint32_t h;
+  uint8_t z;
+  __asm__(
+      "clr %[z]\n\t"
+      "mul %A[a], %A[b]\n\tmovw %A[l], r0\n\t"
+      "mul %B[a], %B[b]\n\tmovw %C[l], r0\n\t"
+      "mul %C[a], %C[b]\n\tmovw %A[h], r0\n\t"
+      "mul %D[a], %D[b]\n\tmovw %C[h], r0\n\t" HC_AVR_OFFDIAG(
+          HC_AVR_ADDP, HC_AVR_ADC) "clr r1\n\t" HC_AVR_SIGNFIX("sub", "sbc")
+      : [l] "=&r"(l), [h] "=&r"(h), [z] "=&r"(z)
+      : [a] "r"(a), [b] "r"(b)
+      : "r0");
+  *lo = l;
+  *hi = h;
+}
+
+// (hi:lo) = a * b of the unsigned operands (the product of uint32 a and b, exact).
+HC_AVR_INLINE void umul_words(uint32_t a, uint32_t b, uint32_t* lo, uint32_t* hi) {
+  uint32_t l;
+  uint32_t h;
+  uint8_t z;
+  __asm__(
+      "clr %[z]\n\t"
+      "mul %A[a], %A[b]\n\tmovw %A[l], r0\n\t"
+      "mul %B[a], %B[b]\n\tmovw %C[l], r0\n\t"
+      "mul %C[a], %C[b]\n\tmovw %A[h], r0\n\t"
+      "mul %D[a], %D[b]\n\tmovw %C[h], r0\n\t" HC_AVR_OFFDIAG(HC_AVR_ADDP, HC_AVR_ADC) "clr r1"
+      : [l] "=&r"(l), [h] "=&r"(h), [z] "=&r"(z)
+      : [a] "r"(a), [b] "r"(b)
+      : "r0");
+  *lo = l;
+  *hi = h;
+}
+
+// (hi:lo) += a * b, modulo 2^64.
+HC_AVR_INLINE void mac_words(int32_t a, int32_t b, uint32_t* lo, uint32_t* hi) {
+  uint32_t l = *lo;
+  uint32_t h = *hi;
+  uint8_t z;
+  __asm__("clr %[z]\n\t" HC_AVR_DIAG(HC_AVR_ADDP, HC_AVR_ADC)
+              HC_AVR_OFFDIAG(HC_AVR_ADDP, HC_AVR_ADC) "clr r1\n\t" HC_AVR_SIGNFIX("sub", "sbc")
+          : [l] "+&r"(l), [h] "+&r"(h), [z] "=&r"(z)
+          : [a] "r"(a), [b] "r"(b)
+          : "r0");
+  *lo = l;
+  *hi = h;
+}
+
+// (hi:lo) -= a * b, modulo 2^64.
+HC_AVR_INLINE void msc_words(int32_t a, int32_t b, uint32_t* lo, uint32_t* hi) {
+  uint32_t l = *lo;
+  uint32_t h = *hi;
+  uint8_t z;
+  __asm__("clr %[z]\n\t" HC_AVR_DIAG(HC_AVR_SUBP, HC_AVR_SBC)
+              HC_AVR_OFFDIAG(HC_AVR_SUBP, HC_AVR_SBC) "clr r1\n\t" HC_AVR_SIGNFIX("add", "adc")
+          : [l] "+&r"(l), [h] "+&r"(h), [z] "=&r"(z)
+          : [a] "r"(a), [b] "r"(b)
+          : "r0");
+  *lo = l;
+  *hi = h;
+}
+
+// t = (hi:lo) + 2^(n-1) for n = 29 or 30 (shr_round's constant: bits of byte 3 only); returns
+// the low word of t >> n (bits n..n+31 of t: static_cast<int32_t>(shr_round(x, n)) for the x in
+// the words), *top = byte 7 of t (its sign and the bits above the returned ones).
+template <unsigned n>
+HC_AVR_INLINE uint32_t round_shr_words(uint32_t lo, uint32_t hi, uint8_t* top) {
+  static_assert(n == 29 || n == 30, "round_shr_words: n is 29 or 30");
+  uint8_t t;
+  __asm__(
+      "ldi %[t], %[rb]\n\t"
+      "add %D[l], %[t]\n\t"
+      "clr %[t]\n\t"  // EOR: the carry survives
+      "adc %A[h], %[t]\n\t"
+      "adc %B[h], %[t]\n\t"
+      "adc %C[h], %[t]\n\t"
+      "adc %D[h], %[t]\n\t"
+      "mov %[t], %D[h]\n\t"
+      ".rept %[sc]\n\t"
+      "lsl %D[l]\n\trol %A[h]\n\trol %B[h]\n\trol %C[h]\n\trol %D[h]\n\t"
+      ".endr"
+      : [l] "+r"(lo), [h] "+r"(hi), [t] "=&d"(t)
+      : [rb] "n"(1u << (n - 25u)), [sc] "n"(32u - n));
+  *top = t;
+  return hi;
+}
+
+#undef HC_AVR_INLINE
+#undef HC_AVR_ADDP
+#undef HC_AVR_SUBP
+#undef HC_AVR_OFFDIAG
+#undef HC_AVR_DIAG
+#undef HC_AVR_SIGNFIX
+#undef HC_AVR_ADC2
+#undef HC_AVR_ADC3
+#undef HC_AVR_ADC4
+#undef HC_AVR_ADC5
+#undef HC_AVR_ADC6
+#undef HC_AVR_ADC7
+#undef HC_AVR_SBC2
+#undef HC_AVR_SBC3
+#undef HC_AVR_SBC4
+#undef HC_AVR_SBC5
+#undef HC_AVR_SBC6
+#undef HC_AVR_SBC7
+
+}  // namespace avr
+#endif
+
 // a * b / 2^n with round-half-up and saturation to int32 (the general Qa x Qb -> Qc multiply).
 inline int32_t mul_shr_round_sat(int32_t a, int32_t b, unsigned n) {
   return sat32(shr_round(mul32x32(a, b), n));

@@ -154,6 +154,18 @@ class SlotEngine {
   // Live mode: a conversion of the frame being filled (channel ch).
   void add_conversion(uint8_t ch, uint16_t code) { cur_->acc.add(ch, code); }
 
+  // begin_slot() for a slot inside a round with the ADC source (slot 1..5 of the round, so
+  // neither a frame's first slot nor its last, no FIFO block, no lock sample): the same state
+  // change with nothing else to do. The lean path of the slot interrupt (firmware/avr/
+  // slot_timer.cpp); true when the next slot is such a slot too.
+  bool begin_inner_slot() {
+    pos_ = static_cast<uint8_t>(pos_ + 1u);
+    slot_ = static_cast<uint8_t>(slot_ + 1u);
+    return pos_ < kChannels;
+  }
+  // True when the next begin_slot() may be begin_inner_slot(): ADC source, position 1..5.
+  bool next_slot_inner() const { return source_ == kSourceAdc && pos_ >= 1 && pos_ < kChannels; }
+
   // Main loop: the latest closed frame, if one is waiting (call with interrupts off on the AVR,
   // or make sure no slot begins meanwhile: the copy is 46 bytes).
   bool take_frame(FrameInputs* out) {

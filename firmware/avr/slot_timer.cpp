@@ -83,6 +83,8 @@ void configure_lock_pins(const proto::DeviceConfig& cfg) {
   }
 }
 volatile bool g_running = false;
+// GPIOR0 bit: the next slot interrupt takes the full handler (see TIMER1_COMPA_vect below).
+const uint8_t kFullSlotBit = 0;
 
 const uint8_t kAdcsraBase = _BV(ADEN) | _BV(ADPS2) | _BV(ADPS1) | _BV(ADPS0);  // /128
 
@@ -129,6 +131,7 @@ void slot_timer_start(uint8_t source, const proto::DeviceConfig& cfg, BlockFifo*
   g_live = source == SlotEngine::kSourceAdc;
   g_engine.reset(source);
   g_pending_channel = kSlotIdle;
+  GPIOR0 |= _BV(kFullSlotBit);  // slot 0 takes the full handler
   ADCSRA = kAdcsraBase | _BV(ADIF);
   TCCR1A = 0;
   TCNT1 = 0;
@@ -184,7 +187,47 @@ using namespace hc::fw::hw;
 // before its own (same sequence of begin_slot calls, 6000 interrupts/s instead of 8000).
 // A conversion still running at a slot start (only if interrupts were blocked for > 20 us) is
 // dropped and counted rather than attributed to the wrong channel.
-ISR(TIMER1_COMPA_vect) {
+//
+// Two handlers, chosen by GPIOR0 bit kFullSlotBit (set by the handler before, for the slot
+// after it): the full one for every slot of the FIFO source and for slot 0 of each round in
+// live mode (lock sample, the idle slots, frame close), and a lean one for live slots 1..5 (5 of
+// every 6 interrupts), which only moves the ADC on and files the code. The vector itself is
+// naked: SBIC on GPIOR0 and a JMP change no register and no flag, so each handler is a complete
+// interrupt routine (avr-gcc's signal prologue) that saves only the registers it uses; one
+// handler with both paths would save the full path's 22 registers on every slot.
+extern "C" void __vector_hc_slot_full(void) __attribute__((signal, used, externally_visible));
+extern "C" void __vector_hc_slot_inner(void) __attribute__((signal, used, externally_visible));
+
+ISR(TIMER1_COMPA_vect, ISR_NAKED) {
+  __asm__ __volatile__(
+      "sbic %[io], %[bit]\n\t"
+      "jmp __vector_hc_slot_full\n\t"
+      "jmp __vector_hc_slot_inner" ::[io] "I"(_SFR_IO_ADDR(GPIOR0)),
+      [bit] "I"(kFullSlotBit));
+}
+
+// Live mode, slot 1..5 of a round: the same steps as the full handler takes for such a slot.
+void __vector_hc_slot_inner(void) {
+  const uint8_t pos = static_cast<uint8_t>(g_engine.slot() % kSlotsPerRound);  // 1..5
+  const uint8_t prev = g_pending_channel;
+  if (ADCSRA & _BV(ADSC)) {
+    g_late = static_cast<uint16_t>(g_late + 1u);  // still converting: drop it, start nothing
+    g_pending_channel = kSlotIdle;
+  } else {
+    uint16_t code = 0;
+    if (prev != kSlotIdle) code = ADC;
+    g_pending_channel = pos;
+    select_input(g_adc_pin[pos]);
+    ADCSRA = kAdcsraBase | _BV(ADIF) | _BV(ADSC);
+    if (prev != kSlotIdle) g_engine.add_conversion(prev, code);
+  }
+  if (!g_engine.begin_inner_slot()) {
+    OCR1A = 3u * kSlotCycles - 1u;  // slot 5: skip the idle slots' interrupts
+    GPIOR0 |= _BV(kFullSlotBit);    // the next one closes the round
+  }
+}
+
+void __vector_hc_slot_full(void) {
   uint8_t slot = g_engine.slot();
   const bool after_gap = slot % kSlotsPerRound == kChannels;  // the engine still expects slot 6
   if (after_gap) {
@@ -218,4 +261,9 @@ ISR(TIMER1_COMPA_vect) {
   const uint32_t t_us = slot == 0 ? micros_in_isr() : 0;  // used at frame close only
   g_engine.begin_slot(t_us, 0xFFu, g_fifo);
   if (pos == kChannels - 1u) OCR1A = 3u * kSlotCycles - 1u;  // skip the idle slots' interrupts
+  if (g_engine.next_slot_inner()) {
+    GPIOR0 &= static_cast<uint8_t>(~_BV(kFullSlotBit));
+  } else {
+    GPIOR0 |= _BV(kFullSlotBit);
+  }
 }

@@ -226,25 +226,34 @@ inline int32_t ratio_q29_generic(int32_t num, uint32_t den) {
 // AVR: the same quotient without the 64-bit library division (__udivdi3, ~1,500 cycles). The
 // dividend 2 |n| 2^29 + den is |n| 2^30 | den (den < 2^30: no carry), the divisor D = 2 den.
 // |n| <= den < D, so its high part |n| gives quotient 0 and remainder |n|; a restoring long
-// division then brings down den's 30 bits one by one (remainder < D < 2^21, so 2r + 1 fits
-// 32 bits), the quotient bits entering the low end of the same word as den's bits leave it:
-// exactly floor(dividend / D), the generic path's q. Inputs outside |n| <= den < 2^20 take the
-// generic path. Checked against ratio_q29_generic by tests/avr/fixed_avr_check.cpp in simavr.
+// division then brings down den's 30 bits one by one, the quotient bits entering the low end of
+// the same word as den's bits leave it: exactly floor(dividend / D), the generic path's q. In
+// assembly: the remainder stays below D < 2^21, so 2r + 1 and the compare need 3 bytes (about
+// 16 cycles a step; the C form of the same loop took 1,124 cycles a ratio). Inputs outside
+// |n| <= den < 2^20 take the generic path. Checked against ratio_q29_generic by
+// tests/avr/fixed_avr_check.cpp in simavr.
 inline int32_t ratio_q29(int32_t num, uint32_t den) {
   const uint32_t mag =
       num < 0 ? static_cast<uint32_t>(-static_cast<int64_t>(num)) : static_cast<uint32_t>(num);
   if (den == 0 || den >= (UINT32_C(1) << 20) || mag > den) return ratio_q29_generic(num, den);
   const uint32_t d2 = den * 2u;
-  uint32_t rem = mag;
+  uint32_t rem = mag;     // bytes A..C used (< 2^22 at every step)
   uint32_t w = den << 2;  // den's bit 29 at bit 31
-  for (unsigned i = 0; i < kRatioFracBits + 1; ++i) {
-    rem = (rem << 1) | (w >> 31);
-    w <<= 1;
-    if (rem >= d2) {
-      rem -= d2;
-      w |= 1u;
-    }
-  }
+  uint8_t steps;
+  __asm__(
+      "ldi %[c], %[n]\n\t"
+      "1:\n\t"
+      "lsl %A[w]\n\trol %B[w]\n\trol %C[w]\n\trol %D[w]\n\t"  // w <<= 1, its top bit
+      "rol %A[r]\n\trol %B[r]\n\trol %C[r]\n\t"               // into rem << 1
+      "cp %A[r], %A[d]\n\tcpc %B[r], %B[d]\n\tcpc %C[r], %C[d]\n\t"
+      "brlo 2f\n\t"
+      "sub %A[r], %A[d]\n\tsbc %B[r], %B[d]\n\tsbc %C[r], %C[d]\n\t"
+      "inc %A[w]\n\t"  // quotient bit 1 (bit 0 is 0 after the shift)
+      "2:\n\t"
+      "dec %[c]\n\t"
+      "brne 1b"
+      : [w] "+r"(w), [r] "+r"(rem), [c] "=&d"(steps)
+      : [d] "r"(d2), [n] "n"(kRatioFracBits + 1));
   const int32_t r = static_cast<int32_t>(w);  // den's bits are all out: w = q <= 2^29
   return num < 0 ? -r : r;
 }
@@ -255,30 +264,153 @@ inline int32_t ratio_q29(int32_t num, uint32_t den) {
 #endif
 
 // S^2 in Q2.29, round half up; S in [-2^29, 2^29] gives [0, 2^29].
-inline int32_t square_q29(int32_t s) {
+inline int32_t square_q29_generic(int32_t s) {
   return static_cast<int32_t>(fx::shr_round(fx::mul32x32(s, s), kRatioFracBits));
 }
 
 // Eq. 1 for one axis: r in Q.29 (int64, |r| < 5 2^36), from S_phi, S_psi in Q2.29 and their
 // squares (square_q29; computed once per carrier, shared by both axes).
-inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi, int32_t s_phi2,
-                       int32_t s_psi2) {
+inline int64_t eq1_q29_generic(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi, int32_t s_phi2,
+                               int32_t s_psi2) {
   const int64_t acc = fx::mul32x32(a.a1, s_phi2) + fx::mul32x32(a.a2, s_phi) +
                       fx::mul32x32(a.a3, s_psi2) + fx::mul32x32(a.a4, s_psi) +
                       fx::mul32x32(a.b, kRatioOne);  // Q.53, |acc| <= 5 2^60
   return fx::shr_round(acc, kCoeffFracBits);
 }
 
-inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi) {
-  return eq1_q29(a, s_phi, s_psi, square_q29(s_phi), square_q29(s_psi));
-}
-
 // Offset in um from -offset/Z = r: round_half_up(-r * Z / 2^29); *overflow set on saturation.
-inline int32_t offset_um(int64_t r_q29, int32_t z_um, bool* overflow) {
+inline int32_t offset_um_generic(int64_t r_q29, int32_t z_um, bool* overflow) {
   const int64_t v = fx::mul64x32_shr_round(-r_q29, z_um, kRatioFracBits);
   const int32_t s = fx::sat32(v);
   if (s != v) *overflow = true;
   return s;
+}
+
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+// AVR: the same integers from the word-pair kernels of dsp/fixed.hpp (fx::avr): the products
+// and their sums stay in two uint32 words, and the rounding shifts are byte moves plus two or
+// three bit shifts (no int64 library call). Checked against the *_generic twins by
+// tests/avr/fixed_avr_check.cpp in simavr.
+inline int32_t square_q29(int32_t s) {
+  uint32_t lo;
+  uint32_t hi;
+  uint8_t top;
+  fx::avr::mul_words(s, s, &lo, &hi);
+  return static_cast<int32_t>(fx::avr::round_shr_words<kRatioFracBits>(lo, hi, &top));
+}
+
+// The sum starts at b 2^29 + 2^23 (the rounding constant of the shift by 24): b 2^29 has b's
+// bits 0..2 at bits 29..31 and b >> 3 (floor) in the high word; the four products are added
+// modulo 2^64 like the generic sum (which cannot overflow). r = bytes 3..7, sign-extended.
+inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi, int32_t s_phi2,
+                       int32_t s_psi2) {
+  union {
+    uint32_t w;
+    uint8_t b[4];
+  } init;
+  init.b[0] = 0;
+  init.b[1] = 0;
+  init.b[2] = 0x80u;  // 2^23
+  init.b[3] = static_cast<uint8_t>(static_cast<uint8_t>(a.b) << 5);
+  uint32_t lo = init.w;
+  uint32_t hi = static_cast<uint32_t>(a.b >> 3);
+  fx::avr::mac_words(a.a1, s_phi2, &lo, &hi);
+  fx::avr::mac_words(a.a2, s_phi, &lo, &hi);
+  fx::avr::mac_words(a.a3, s_psi2, &lo, &hi);
+  fx::avr::mac_words(a.a4, s_psi, &lo, &hi);
+  union {
+    int64_t v;
+    uint32_t w[2];
+  } r;
+  r.w[0] = (lo >> 24) | (hi << 8);
+  r.w[1] = static_cast<uint32_t>(static_cast<int32_t>(hi) >> 24);
+  return r.v;
+}
+
+// For |r| < 2^39 and Z > 0 (anything else: the generic path). With m the magnitude and the
+// product P = |r| Z < 2^70 (unsigned, 9 bytes): -r >= 0 gives v = floor((P + 2^28) / 2^29);
+// -r < 0 gives v = floor((2^28 - P) / 2^29) = -floor((P + 2^28 - 1) / 2^29). The magnitude's
+// shift by 29 is three bit shifts of bytes 3..8 (the bits above 68 collected in a tenth byte),
+// so v fits int32 exactly when those high bytes are 0 and the low word is <= 2^31 - 1 (or 2^31
+// for a negative v).
+inline int32_t offset_um(int64_t r_q29, int32_t z_um, bool* overflow) {
+  union {
+    int64_t v;
+    uint32_t w[2];
+    uint8_t b[8];
+  } u;
+  u.v = r_q29;
+  const uint8_t sign = (u.b[4] & 0x80u) ? 0xFFu : 0x00u;
+  if (z_um <= 0 || u.b[5] != sign || u.b[6] != sign || u.b[7] != sign) {
+    return offset_um_generic(r_q29, z_um, overflow);
+  }
+  uint32_t ml = u.w[0];  // |r| = mh 2^32 + ml, mh <= 0x80
+  uint8_t mh = u.b[4];
+  const bool r_negative = sign != 0;  // then -r > 0
+  if (r_negative) {
+    ml = 0u - ml;
+    mh = static_cast<uint8_t>(~mh + (ml == 0 ? 1u : 0u));
+  }
+  uint32_t lo;
+  uint32_t hi;
+  fx::avr::umul_words(ml, static_cast<uint32_t>(z_um), &lo, &hi);
+  const uint32_t bias = r_negative ? UINT32_C(0x10000000) : UINT32_C(0x0FFFFFFF);
+  uint8_t p8;  // byte 8 of P, then bits 61..68 of m
+  uint8_t e;   // bits 69..71 of m
+  uint8_t z;
+  __asm__(
+      "clr %[z]\n\t"
+      "clr %[p]\n\t"
+      "clr %[e]\n\t"
+      // P += mh Z 2^32
+      "mul %[m], %A[c]\n\tadd %A[h], r0\n\tadc %B[h], r1\n\tadc %C[h], %[z]\n\t"
+      "adc %D[h], %[z]\n\tadc %[p], %[z]\n\t"
+      "mul %[m], %B[c]\n\tadd %B[h], r0\n\tadc %C[h], r1\n\tadc %D[h], %[z]\n\t"
+      "adc %[p], %[z]\n\t"
+      "mul %[m], %C[c]\n\tadd %C[h], r0\n\tadc %D[h], r1\n\tadc %[p], %[z]\n\t"
+      "mul %[m], %D[c]\n\tadd %D[h], r0\n\tadc %[p], r1\n\t"
+      "clr r1\n\t"
+      // + the rounding bias
+      "add %A[l], %A[s]\n\tadc %B[l], %B[s]\n\tadc %C[l], %C[s]\n\tadc %D[l], %D[s]\n\t"
+      "adc %A[h], %[z]\n\tadc %B[h], %[z]\n\tadc %C[h], %[z]\n\tadc %D[h], %[z]\n\t"
+      "adc %[p], %[z]\n\t"
+      // >> 29: bytes 3..8 (and e) shifted left by 3, m = e:p:hi
+      ".rept 3\n\t"
+      "lsl %D[l]\n\trol %A[h]\n\trol %B[h]\n\trol %C[h]\n\trol %D[h]\n\trol %[p]\n\t"
+      "rol %[e]\n\t"
+      ".endr"
+      : [l] "+&r"(lo), [h] "+&r"(hi), [p] "=&r"(p8), [e] "=&r"(e), [z] "=&r"(z)
+      : [m] "r"(mh), [c] "r"(z_um), [s] "r"(bias)
+      : "r0");
+  const bool big = (p8 | e) != 0;  // m >= 2^32
+  if (r_negative) {
+    if (big || (hi & UINT32_C(0x80000000)) != 0) {
+      *overflow = true;
+      return fx::kInt32Max;
+    }
+    return static_cast<int32_t>(hi);
+  }
+  if (big || hi > UINT32_C(0x80000000)) {
+    *overflow = true;
+    return fx::kInt32Min;
+  }
+  return static_cast<int32_t>(0u - hi);
+}
+#else
+inline int32_t square_q29(int32_t s) {
+  return square_q29_generic(s);
+}
+inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi, int32_t s_phi2,
+                       int32_t s_psi2) {
+  return eq1_q29_generic(a, s_phi, s_psi, s_phi2, s_psi2);
+}
+inline int32_t offset_um(int64_t r_q29, int32_t z_um, bool* overflow) {
+  return offset_um_generic(r_q29, z_um, overflow);
+}
+#endif
+
+inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi) {
+  return eq1_q29(a, s_phi, s_psi, square_q29(s_phi), square_q29(s_psi));
 }
 
 // sin(2 pi t) in Q2.30 for t = turns / 2^32. Quadrant folding, then the odd Taylor polynomial of
@@ -286,7 +418,7 @@ inline int32_t offset_um(int64_t r_q29, int32_t z_um, bool* overflow) {
 // (2k+1)! 2^30); truncation error (pi/2)^15/15! = 6.7e-10. Horner in int64, every step
 // round-half-up by 2^30: |p| <= 2^31, u^2 <= 2^30, products < 2^61. Result clamped to
 // [-2^30, 2^30].
-inline int32_t sin_q30(uint32_t turns) {
+inline int32_t sin_q30_generic(uint32_t turns) {
   const uint32_t quadrant = turns >> 30;
   uint32_t frac = turns & UINT32_C(0x3FFFFFFF);
   if (quadrant & 1u) frac = UINT32_C(0x40000000) - frac;  // sin(pi - x) = sin(x)
@@ -308,6 +440,40 @@ inline int32_t sin_q30(uint32_t turns) {
   return (quadrant & 2u) ? -s : s;
 }
 
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+// AVR: static_cast<int32_t>(fx::shr_round(fx::mul32x32(a, b), 30)), the product in a word pair
+// and the rounding shift on its bytes 3..7. Inlined (an outlined call saves ten registers).
+inline __attribute__((always_inline)) int32_t mul_round_q30(int32_t a, int32_t b) {
+  uint32_t lo;
+  uint32_t hi;
+  uint8_t top;
+  fx::avr::mul_words(a, b, &lo, &hi);
+  return static_cast<int32_t>(fx::avr::round_shr_words<kTrigFracBits>(lo, hi, &top));
+}
+// The generic Horner steps, each product through mul_round_q30, the six steps as a loop over
+// their constants (one copy of the inlined multiply).
+static const int32_t kSinHornerQ30[6] = {INT32_C(-3864),      INT32_C(172272),
+                                         INT32_C(-5026995),   INT32_C(85569306),
+                                         INT32_C(-693598668), INT32_C(1686629713)};
+inline int32_t sin_q30(uint32_t turns) {
+  const uint32_t quadrant = turns >> 30;
+  uint32_t frac = turns & UINT32_C(0x3FFFFFFF);
+  if (quadrant & 1u) frac = UINT32_C(0x40000000) - frac;
+  const int32_t u = static_cast<int32_t>(frac);
+  const int32_t u2 = mul_round_q30(u, u);
+  int32_t p = INT32_C(61);
+  for (uint8_t k = 0; k < 6; ++k) p = kSinHornerQ30[k] + mul_round_q30(p, u2);
+  p = mul_round_q30(p, u);
+  if (p > kTrigOne) p = kTrigOne;
+  if (p < 0) p = 0;
+  return (quadrant & 2u) ? -p : p;
+}
+#else
+inline int32_t sin_q30(uint32_t turns) {
+  return sin_q30_generic(turns);
+}
+#endif
+
 inline int32_t cos_q30(uint32_t turns) {
   return sin_q30(turns + UINT32_C(0x40000000));
 }
@@ -324,8 +490,8 @@ inline HeadingTrig heading_trig(uint32_t heading_turns) {
 }
 
 // Eq. 19: (x, y) = R(psi) (x_s, y_s), Q30 trig, um in and out, round half up, saturated.
-inline void rotate_um(int32_t xs, int32_t ys, const HeadingTrig& t, int32_t* x, int32_t* y,
-                      bool* overflow) {
+inline void rotate_um_generic(int32_t xs, int32_t ys, const HeadingTrig& t, int32_t* x, int32_t* y,
+                              bool* overflow) {
   const int32_t c = t.c;
   const int32_t s = t.s;
   const int64_t xr = fx::shr_round(fx::mul32x32(c, xs) - fx::mul32x32(s, ys), kTrigFracBits);
@@ -334,6 +500,36 @@ inline void rotate_um(int32_t xs, int32_t ys, const HeadingTrig& t, int32_t* x, 
   *y = fx::sat32(yr);
   if (*x != xr || *y != yr) *overflow = true;
 }
+
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+// AVR: sat32(shr_round(sum, 30)) of a word-pair sum (|sum| <= 2^62, so t = sum + 2^29 is
+// exact). t >> 30 fits int32 exactly when t's bits 61..63 (the top three of its byte 7) are
+// equal; otherwise it saturates toward t's sign and *overflow is set.
+inline int32_t round_sat_q30(uint32_t lo, uint32_t hi, bool* overflow) {
+  uint8_t top;
+  const uint32_t r = fx::avr::round_shr_words<kTrigFracBits>(lo, hi, &top);
+  const uint8_t t3 = static_cast<uint8_t>(top & 0xE0u);
+  if (t3 == 0 || t3 == 0xE0u) return static_cast<int32_t>(r);
+  *overflow = true;
+  return (top & 0x80u) ? fx::kInt32Min : fx::kInt32Max;
+}
+inline void rotate_um(int32_t xs, int32_t ys, const HeadingTrig& t, int32_t* x, int32_t* y,
+                      bool* overflow) {
+  uint32_t lo;
+  uint32_t hi;
+  fx::avr::mul_words(t.c, xs, &lo, &hi);
+  fx::avr::msc_words(t.s, ys, &lo, &hi);
+  *x = round_sat_q30(lo, hi, overflow);
+  fx::avr::mul_words(t.s, xs, &lo, &hi);
+  fx::avr::mac_words(t.c, ys, &lo, &hi);
+  *y = round_sat_q30(lo, hi, overflow);
+}
+#else
+inline void rotate_um(int32_t xs, int32_t ys, const HeadingTrig& t, int32_t* x, int32_t* y,
+                      bool* overflow) {
+  rotate_um_generic(xs, ys, t, x, y, overflow);
+}
+#endif
 
 inline void rotate_um(int32_t xs, int32_t ys, uint32_t heading_turns, int32_t* x, int32_t* y,
                       bool* overflow) {

@@ -343,11 +343,12 @@ inline void unpack_codes(const uint8_t* packed, uint8_t count, uint16_t* out) {
 // Encoding
 // ---------------------------------------------------------------------------------------------
 // Serialises one message straight into its wire frame in the caller's buffer, no second buffer
-// (AVR RAM): the message goes to out[2..], finish() appends the CRC (computed in one pass) and
-// COBS-encodes in place. In place works because every message is shorter than 254 bytes: each
-// non-zero byte stays where it is, each 0x00 becomes the distance to the next 0x00 (or to the
-// end), and out[1] the distance to the first; out[0] and the end get the 0x00 delimiters. Used
-// by every encode_xxx; usable for new messages (payload <= kMaxPayload).
+// (AVR RAM): the message goes to out[2..], finish() appends the CRC and COBS-encodes in place,
+// both in one forward pass. In place works because every message is shorter than 254 bytes:
+// each non-zero byte stays where it is, each 0x00 becomes the distance to the next 0x00 (or to
+// the end), and out[1] the distance to the first; out[0] and the end get the 0x00 delimiters.
+// Used by every encode_xxx; usable for new messages (payload <= kMaxPayload). A field that does
+// not fit is written as far as it fits and makes finish() return 0.
 class FrameWriter {
  public:
   FrameWriter(uint8_t* out, uint16_t cap, uint8_t type, uint16_t seq)
@@ -364,11 +365,28 @@ class FrameWriter {
     out_[pos_] = b;
     pos_ = static_cast<uint16_t>(pos_ + 1u);
   }
+  // Multi-byte fields: one capacity check when the whole field fits (the common case).
   void u16(uint16_t v) {
+    if (cap_ >= 2u && pos_ <= cap_ - 2u) {
+      uint8_t* d = out_ + pos_;
+      d[0] = static_cast<uint8_t>(v & 0xFFu);
+      d[1] = static_cast<uint8_t>(v >> 8);
+      pos_ = static_cast<uint16_t>(pos_ + 2u);
+      return;
+    }
     u8(static_cast<uint8_t>(v & 0xFFu));
     u8(static_cast<uint8_t>(v >> 8));
   }
   void u32(uint32_t v) {
+    if (cap_ >= 4u && pos_ <= cap_ - 4u) {
+      uint8_t* d = out_ + pos_;
+      d[0] = static_cast<uint8_t>(v & 0xFFu);
+      d[1] = static_cast<uint8_t>((v >> 8) & 0xFFu);
+      d[2] = static_cast<uint8_t>((v >> 16) & 0xFFu);
+      d[3] = static_cast<uint8_t>(v >> 24);
+      pos_ = static_cast<uint16_t>(pos_ + 4u);
+      return;
+    }
     u16(static_cast<uint16_t>(v & 0xFFFFu));
     u16(static_cast<uint16_t>(v >> 16));
   }
@@ -377,22 +395,42 @@ class FrameWriter {
     for (uint8_t i = 0; i < n; ++i) u8(p[i]);
   }
   void fail() { ok_ = false; }
-  // Appends the CRC, COBS-encodes, adds the trailing 0x00; the frame's length or 0.
+  // Appends the CRC, COBS-encodes, adds the trailing 0x00; the frame's length or 0 (a field did
+  // not fit, no room for the CRC and the delimiter, or the message exceeds kMaxMessage).
   uint16_t finish() {
-    if (!ok_) return 0;
-    const uint16_t crc = crc16(out_ + 2, static_cast<uint16_t>(pos_ - 2u));
-    u16(crc);
-    if (!ok_ || pos_ >= cap_ || pos_ - 2u > kMaxMessage) return 0;
-    uint16_t next_zero = pos_;  // the trailing delimiter
-    for (uint16_t i = static_cast<uint16_t>(pos_ - 1u); i >= 2; --i) {
-      if (out_[i] == 0) {
-        out_[i] = static_cast<uint8_t>(next_zero - i);
-        next_zero = i;
+    if (!ok_ || cap_ < 3u || pos_ > cap_ - 3u || pos_ > kMaxMessage) return 0;
+    return seal_frame(out_, pos_);
+  }
+
+  // The last step of every wire frame, for a message already at out[2..pos) (pos <= kMaxMessage,
+  // room for pos + 3 bytes): the CRC appended, COBS in place, the trailing 0x00 (out[0] is the
+  // leading one). Returns the frame's length, pos + 3. One forward pass: each message byte into
+  // the CRC, each 0x00 replaced by the distance from the code position being patched (out[1],
+  // then each zero in turn).
+  static uint16_t seal_frame(uint8_t* out, uint16_t pos) {
+    uint8_t* q = out + 2;
+    uint8_t* const msg_end = out + pos;
+    uint8_t* code = out + 1;
+    uint16_t crc = kCrc16Init;
+    for (; q != msg_end; ++q) {
+      const uint8_t b = *q;
+      crc = crc16_update(crc, b);
+      if (b == 0) {
+        *code = static_cast<uint8_t>(q - code);
+        code = q;
       }
     }
-    out_[1] = static_cast<uint8_t>(next_zero - 1u);
-    out_[pos_] = 0;
-    return static_cast<uint16_t>(pos_ + 1u);
+    q[0] = static_cast<uint8_t>(crc & 0xFFu);
+    q[1] = static_cast<uint8_t>(crc >> 8);
+    for (uint8_t i = 0; i < 2; ++i, ++q) {
+      if (*q == 0) {
+        *code = static_cast<uint8_t>(q - code);
+        code = q;
+      }
+    }
+    *code = static_cast<uint8_t>(q - code);  // q: the trailing delimiter
+    *q = 0;
+    return static_cast<uint16_t>(pos + 3u);
   }
 
  private:
@@ -544,7 +582,9 @@ inline uint16_t encode_status(const StatusMsg& m, uint16_t seq, uint8_t* out, ui
   return w.finish();
 }
 
-inline uint16_t encode_frame(const FrameMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+// FRAME through FrameWriter: the reference encode_frame() is checked against (tests/avr/
+// fixed_avr_check.cpp), and its path for a buffer too small for the frame.
+inline uint16_t encode_frame_writer(const FrameMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
   FrameWriter w(out, cap, msg::kFrame, seq);
   w.u32(m.frame_index);
   w.u32(m.timestamp_us);
@@ -568,6 +608,60 @@ inline uint16_t encode_frame(const FrameMsg& m, uint16_t seq, uint8_t* out, uint
     w.i32(c.y_um);
   }
   return w.finish();
+}
+
+// Little-endian stores for encode_frame's direct path (the capacity checked once).
+inline uint8_t* put_u8(uint8_t* p, uint8_t v) {
+  *p = v;
+  return p + 1;
+}
+inline uint8_t* put_u16(uint8_t* p, uint16_t v) {
+  p[0] = static_cast<uint8_t>(v & 0xFFu);
+  p[1] = static_cast<uint8_t>(v >> 8);
+  return p + 2;
+}
+inline uint8_t* put_u32(uint8_t* p, uint32_t v) {
+  p[0] = static_cast<uint8_t>(v & 0xFFu);
+  p[1] = static_cast<uint8_t>((v >> 8) & 0xFFu);
+  p[2] = static_cast<uint8_t>((v >> 16) & 0xFFu);
+  p[3] = static_cast<uint8_t>(v >> 24);
+  return p + 4;
+}
+
+// Bytes of a FRAME on the wire: 0x00, COBS code, type, seq, payload, CRC, 0x00.
+static const uint8_t kFrameWireBytes = kHeaderBytes + kFrameLen + kCrcBytes + 3;  // 74
+
+// FRAME, sent 100 times a second: the same bytes as encode_frame_writer(), written by pointer
+// after one capacity check (FrameWriter checks every byte) and sealed by
+// FrameWriter::seal_frame().
+inline uint16_t encode_frame(const FrameMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  if (cap < kFrameWireBytes) return encode_frame_writer(m, seq, out, cap);  // 0
+  out[0] = 0;
+  uint8_t* p = out + 2;
+  p = put_u8(p, msg::kFrame);
+  p = put_u16(p, seq);
+  p = put_u32(p, m.frame_index);
+  p = put_u32(p, m.timestamp_us);
+  p = put_u32(p, m.cycles);
+  p = put_u16(p, m.fifo_level);
+  p = put_u8(p, m.mode);
+  p = put_u8(p, m.frame_flags);
+  p = put_u32(p, m.heading_turns);
+  p = put_u16(p, m.rx_crc);
+  p = put_u16(p, m.rx_framing);
+  p = put_u16(p, m.rx_rejected);
+  p = put_u16(p, m.block_gaps);
+  p = put_u16(p, m.fifo_underruns);
+  p = put_u16(p, m.tx_drops);
+  for (uint8_t k = 0; k < fw::kCarriers; ++k) {
+    const CarrierResult& c = m.carrier[k];
+    p = put_u8(p, c.flags);
+    p = put_u32(p, i32_bits(c.s_phi_q29));
+    p = put_u32(p, i32_bits(c.s_psi_q29));
+    p = put_u32(p, i32_bits(c.x_um));
+    p = put_u32(p, i32_bits(c.y_um));
+  }
+  return FrameWriter::seal_frame(out, static_cast<uint16_t>(p - out));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -13,6 +13,7 @@
 
 #include "dsp/fixed.hpp"
 #include "firmware/core/frame_pipeline.hpp"
+#include "firmware/core/protocol.hpp"
 
 namespace {
 
@@ -245,6 +246,182 @@ void check_ratio_q29() {
   report(t);
 }
 
+// The word-pair kernels of fx::avr against the int64 expressions, on the same operands as
+// mul32x32 (edges crossed, then pseudo-random), from an accumulator that is itself random.
+uint64_t words(uint32_t lo, uint32_t hi) {
+  return (static_cast<uint64_t>(hi) << 32) | lo;
+}
+
+void check_words(Tally* t, int32_t a, int32_t b, uint32_t l0, uint32_t h0) {
+  const uint64_t acc = words(l0, h0);
+  const uint64_t p = static_cast<uint64_t>(fx::mul32x32_generic(a, b));
+  uint32_t lo = 0;
+  uint32_t hi = 0;
+  bool ok = true;
+  fx::avr::mul_words(a, b, &lo, &hi);
+  ok = ok && words(lo, hi) == p;
+  fx::avr::umul_words(static_cast<uint32_t>(a), static_cast<uint32_t>(b), &lo, &hi);
+  ok = ok && words(lo, hi) == static_cast<uint64_t>(static_cast<uint32_t>(a)) *
+                                  static_cast<uint64_t>(static_cast<uint32_t>(b));
+  lo = l0;
+  hi = h0;
+  fx::avr::mac_words(a, b, &lo, &hi);
+  ok = ok && words(lo, hi) == acc + p;
+  lo = l0;
+  hi = h0;
+  fx::avr::msc_words(a, b, &lo, &hi);
+  ok = ok && words(lo, hi) == acc - p;
+  // round_shr_words: the low word of shr_round(x, n) and byte 7 of x + 2^(n-1)
+  uint8_t top = 0;
+  const int64_t x = static_cast<int64_t>(acc);
+  const int64_t r29 = fx::shr_round(x >> 2, 29);  // |x| < 2^62 keeps shr_round in contract
+  const int64_t r30 = fx::shr_round(x >> 2, 30);
+  const uint64_t xs = static_cast<uint64_t>(x >> 2);
+  ++t->cases;
+  ok =
+      ok && fx::avr::round_shr_words<29>(static_cast<uint32_t>(xs), static_cast<uint32_t>(xs >> 32),
+                                         &top) == static_cast<uint32_t>(r29);
+  ok = ok && top == static_cast<uint8_t>((xs + (UINT64_C(1) << 28)) >> 56);
+  ok =
+      ok && fx::avr::round_shr_words<30>(static_cast<uint32_t>(xs), static_cast<uint32_t>(xs >> 32),
+                                         &top) == static_cast<uint32_t>(r30);
+  ok = ok && top == static_cast<uint8_t>((xs + (UINT64_C(1) << 29)) >> 56);
+  if (!ok) first_mismatch(t, static_cast<uint32_t>(a), static_cast<uint32_t>(b));
+}
+
+void check_word_kernels() {
+  Tally t = {"mul_words/mac_words/msc_words/round_shr_words", 0, 0};
+  for (uint8_t i = 0; i < kNumEdges; ++i) {
+    for (uint8_t j = 0; j < kNumEdges; ++j) {
+      check_words(&t, static_cast<int32_t>(kEdges[i]), static_cast<int32_t>(kEdges[j]),
+                  kEdges[(i + j) % kNumEdges], kEdges[(i * 7 + j) % kNumEdges]);
+    }
+  }
+  for (uint16_t k = 0; k < 3000; ++k) {
+    const int32_t a = random_operand();
+    const int32_t b = random_operand();
+    const uint32_t l0 = static_cast<uint32_t>(random_operand());
+    const uint32_t h0 = static_cast<uint32_t>(random_operand());
+    check_words(&t, a, b, l0, h0);
+  }
+  report(t);
+}
+
+// The pipeline kernels of firmware/core/frame_pipeline.hpp against their generic twins.
+void check_pipeline_kernels() {
+  Tally sq = {"square_q29", 0, 0};
+  Tally sn = {"sin_q30", 0, 0};
+  Tally eq = {"eq1_q29", 0, 0};
+  Tally of = {"offset_um", 0, 0};
+  Tally ro = {"rotate_um", 0, 0};
+  for (uint16_t k = 0; k < 2500; ++k) {
+    // square: S in [-2^29, 2^29] in the pipeline; any int32 is checked
+    const int32_t s = k < kNumEdges ? static_cast<int32_t>(kEdges[k]) : random_operand();
+    ++sq.cases;
+    if (fw::square_q29(s) != fw::square_q29_generic(s))
+      first_mismatch(&sq, static_cast<uint32_t>(s), 0);
+    // sin: every quadrant, edges and random turns
+    const uint32_t turns = k < kNumEdges ? kEdges[k] : xorshift32();
+    ++sn.cases;
+    if (fw::sin_q30(turns) != fw::sin_q30_generic(turns) ||
+        fw::cos_q30(turns) != fw::sin_q30_generic(turns + UINT32_C(0x40000000)))
+      first_mismatch(&sn, turns, 0);
+    // Eq. 1: any int32 coefficients, ratios in [-2^29, 2^29] and their squares
+    fw::AxisCoeffs a;
+    a.a1 = random_operand();
+    a.a2 = random_operand();
+    a.a3 = random_operand();
+    a.a4 = random_operand();
+    a.b = random_operand();
+    const int32_t lim = fw::kRatioOne;
+    int32_t sp = random_operand() % (lim + 1);
+    int32_t ss = random_operand() % (lim + 1);
+    if (k % 7 == 0) sp = (k & 8) ? lim : -lim;
+    if (k % 11 == 0) ss = (k & 16) ? lim : -lim;
+    if (k % 5 == 0) {
+      a.a1 = (k & 1) ? fx::kInt32Min : fx::kInt32Max;
+      a.a2 = a.a1;
+      a.a3 = a.a1;
+      a.a4 = a.a1;
+      a.b = a.a1;
+    }
+    const int32_t sp2 = fw::square_q29_generic(sp);
+    const int32_t ss2 = fw::square_q29_generic(ss);
+    const int64_t r = fw::eq1_q29(a, sp, ss, sp2, ss2);
+    ++eq.cases;
+    if (r != fw::eq1_q29_generic(a, sp, ss, sp2, ss2))
+      first_mismatch(&eq, static_cast<uint32_t>(a.a1), static_cast<uint32_t>(sp));
+    // offset: that r, and r of every magnitude up to the contract's 5 2^36 (and beyond: the
+    // generic fallback), with Z of every size and sign
+    int32_t z = random_operand();
+    if (k % 3 == 0) z = static_cast<int32_t>(xorshift32() % 4000000u) + 1;
+    if (k % 17 == 0) z = fx::kInt32Max;
+    const int64_t rr = (k & 1) ? r : random_wide(static_cast<uint8_t>(xorshift32() % 43u));
+    bool o1 = false;
+    bool o2 = false;
+    ++of.cases;
+    if (fw::offset_um(rr, z, &o1) != fw::offset_um_generic(rr, z, &o2) || o1 != o2)
+      first_mismatch(&of, static_cast<uint32_t>(rr), static_cast<uint32_t>(z));
+    // rotation: trig from the kernel, any int32 offsets (saturation included)
+    fw::HeadingTrig tr;
+    tr.c = fw::cos_q30(turns);
+    tr.s = fw::sin_q30(turns);
+    if (k % 13 == 0) {
+      tr.c = (k & 2) ? fw::kTrigOne : -fw::kTrigOne;
+      tr.s = (k & 4) ? fw::kTrigOne : -fw::kTrigOne;
+    }
+    const int32_t xs = random_operand();
+    const int32_t ys = random_operand();
+    int32_t x1 = 0;
+    int32_t y1 = 0;
+    int32_t x2 = 0;
+    int32_t y2 = 0;
+    o1 = false;
+    o2 = false;
+    fw::rotate_um(xs, ys, tr, &x1, &y1, &o1);
+    fw::rotate_um_generic(xs, ys, tr, &x2, &y2, &o2);
+    ++ro.cases;
+    if (x1 != x2 || y1 != y2 || o1 != o2)
+      first_mismatch(&ro, static_cast<uint32_t>(xs), static_cast<uint32_t>(ys));
+  }
+  report(sq);
+  report(sn);
+  report(eq);
+  report(of);
+  report(ro);
+}
+
+// proto::encode_frame's direct path against the FrameWriter encoding of the same message:
+// random fields, many of them with zero bytes (so COBS has blocks of every length), every
+// capacity around the frame's size.
+void check_encode_frame() {
+  Tally t = {"encode_frame", 0, 0};
+  for (uint16_t k = 0; k < 400; ++k) {
+    proto::FrameMsg m;
+    uint8_t* raw = reinterpret_cast<uint8_t*>(&m);
+    for (uint16_t i = 0; i < sizeof m; ++i) {
+      const uint32_t r = xorshift32();
+      raw[i] = (r & 3u) == 0 ? 0 : static_cast<uint8_t>(r >> 8);
+    }
+    if (k % 5 == 0) {
+      for (uint16_t i = 0; i < sizeof m; ++i) raw[i] = 0;
+    }
+    const uint16_t seq = static_cast<uint16_t>(k * 977u);
+    uint8_t a[proto::kMaxWireFrame];
+    uint8_t b[proto::kMaxWireFrame];
+    const uint16_t cap = k < 40 ? static_cast<uint16_t>(proto::kFrameWireBytes - 20u + k)
+                                : static_cast<uint16_t>(sizeof a);
+    for (uint16_t i = 0; i < sizeof a; ++i) a[i] = b[i] = 0xA5u;
+    const uint16_t na = proto::encode_frame(m, seq, a, cap);
+    const uint16_t nb = proto::encode_frame_writer(m, seq, b, cap);
+    ++t.cases;
+    bool same = na == nb;
+    for (uint16_t i = 0; same && i < na; ++i) same = a[i] == b[i];
+    if (!same) first_mismatch(&t, k, cap);
+  }
+  report(t);
+}
+
 // Timer1 at the CPU clock, interrupts off: cycles of one call (probe cost subtracted).
 uint16_t now() {
   return TCNT1;
@@ -287,6 +464,9 @@ int main() {
   check_mul32x32();
   check_mul64x32_shr_round();
   check_ratio_q29();
+  check_word_kernels();
+  check_pipeline_kernels();
+  check_encode_frame();
   time_mul32x32();
   put_str("fixed_avr_check total_mismatches=");
   put_u32(total_mismatches);

@@ -51,6 +51,13 @@ uint16_t g_isr_sp = 0;
 uint64_t g_isr_cycles = 0;
 int g_failures = 0;
 uint16_t g_min_sp = 0xFFFF;
+// BoardApp::send_frame (frame processing, FRAME encoding, the copy into the transmit ring): the
+// main loop's work per frame; the rest of the main loop in live mode is polling.
+uint32_t g_send_addr = 0;
+bool g_in_send = false;
+uint16_t g_send_sp = 0;
+uint64_t g_send_cycles = 0;  // inside send_frame, interrupts excluded
+uint64_t g_send_calls = 0;
 
 void on_out(avr_irq_t*, uint32_t v, void*) {
   if (g_dec.push(static_cast<uint8_t>(v)))
@@ -93,15 +100,36 @@ void run(avr_irq_t* uart_in, uint64_t cycles) {
           g_isr_cycles += 8;  // interrupt response (5) and the vector table's jmp (3)
         }
       }
+    } else {
+      // A naked vector that jumps to one of several handlers (the slot interrupt): the
+      // handler's own __vector_ symbol takes the cycles from its first instruction on.
+      for (size_t i = 0; i < g_vectors.size(); ++i) {
+        if (g_avr->pc == g_vectors[i] && i != g_current) {
+          g_current = i;
+          ++g_vector_calls[i];
+        }
+      }
     }
     const uint16_t sp_now = stack_pointer();
     if (sp_now < g_min_sp) g_min_sp = sp_now;
+    if (!g_in_send && !g_in_isr && g_send_addr != 0 && g_avr->pc == g_send_addr) {
+      g_in_send = true;
+      g_send_sp = sp_now;
+      ++g_send_calls;
+    }
     const uint64_t c0 = g_avr->cycle;
+    const bool was_in_isr = g_in_isr;
     const int st = avr_run(g_avr);
     if (g_in_isr) {
       g_isr_cycles += g_avr->cycle - c0;
       g_vector_cycles[g_current] += g_avr->cycle - c0;
       if (stack_pointer() > g_isr_sp) g_in_isr = false;
+    }
+    if (g_in_send && !was_in_isr) {
+      // The instruction that takes an interrupt runs before the vector's first one: its cycles
+      // stay with send_frame, the interrupt's 8 entry cycles are counted at the vector.
+      g_send_cycles += g_avr->cycle - c0;
+      if (!g_in_isr && stack_pointer() > g_send_sp) g_in_send = false;
     }
     if (st == cpu_Done || st == cpu_Crashed) {
       std::printf("FAIL: the CPU stopped (state %d)\n", st);
@@ -162,6 +190,8 @@ int main(int argc, char** argv) {
         g_vectors.push_back(static_cast<uint32_t>(addr));
         g_vector_names.push_back(name);
       }
+      if (kind == 'T' && std::strstr(name, "BoardApp10send_frame") != nullptr)
+        g_send_addr = static_cast<uint32_t>(addr);
     }
     if (!nm || pclose(nm) != 0 || g_vectors.empty()) {
       std::fprintf(stderr, "fw_elf_check: '%s' found no __vector_N symbols in %s\n", argv[2],
@@ -291,6 +321,8 @@ int main(int argc, char** argv) {
   run(in, 16000 * 30);
   g_msgs.clear();
   g_isr_cycles = 0;
+  g_send_cycles = 0;
+  g_send_calls = 0;
   std::fill(g_vector_cycles.begin(), g_vector_cycles.end(), 0);
   std::fill(g_vector_calls.begin(), g_vector_calls.end(), 0);
   const uint64_t l0 = g_avr->cycle;
@@ -346,6 +378,16 @@ int main(int argc, char** argv) {
                 static_cast<double>(g_vector_cycles[i]) / static_cast<double>(g_vector_calls[i]),
                 100.0 * static_cast<double>(g_vector_cycles[i]) / static_cast<double>(lc));
   }
+  // Total CPU load: every interrupt handler plus the main loop's per-frame work outside them
+  // (issue 5's budget: 25 %).
+  const double send_load = 100.0 * static_cast<double>(g_send_cycles) / static_cast<double>(lc);
+  std::printf(
+      "live: CPU load %.1f %% = interrupt handlers %.1f %% + send_frame outside them %.1f %% "
+      "(%llu calls, %.0f cycles each: processing, FRAME encoding, transmit ring)\n",
+      isr_load + send_load, isr_load, send_load, static_cast<unsigned long long>(g_send_calls),
+      g_send_calls ? static_cast<double>(g_send_cycles) / static_cast<double>(g_send_calls) : 0.0);
+  check(g_send_addr != 0 && g_send_calls >= 99, "live: BoardApp::send_frame found and timed");
+  check(isr_load + send_load <= 25.0, "live: total CPU load within the 25 % budget");
   check(live >= 99 && live <= 101 && codes_ok,
         "live: 100 frames/s of the injected millivolts' codes");
   check(min_d >= 9990 && max_d <= 10010, "live: frame period 10 ms +- 10 us");
