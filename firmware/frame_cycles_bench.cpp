@@ -5,7 +5,7 @@
 // work of the firmware (FRAME encoding). Prints one text line per case on UART0 and halts
 // (sleep with interrupts off, which ends a simavr run):
 //   frame_cycles case=<i> cycles=<n>
-//   frame_cycles max=<n> budget=16000
+//   frame_cycles max=<n> budget=16000 within|OVER
 //   encode_frame cycles=<n>
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -56,9 +56,13 @@ const uint16_t kCases[][6] = {
     {1022, 1021, 1020, 1019, 1018, 1017},  // near full scale
     {37, 911, 222, 640, 128, 256},
     {5, 7, 11, 13, 17, 19},  // weak: flags, still full arithmetic
+    // ratios just below +-1: quotients with almost every bit set (a subtraction at each step
+    // of the long division), negative S and offsets (every sign correction of the multiplies)
+    {1, 1020, 1021, 1020, 1, 0},
+    {1019, 2, 0, 3, 1021, 1020},
 };
-const uint32_t kHeadings[] = {0x00000000u, 0x2AAAAAABu, 0x6487ED51u,
-                              0xA0000000u, 0xDEADBEEFu, 0x7FFFFFFFu};
+const uint32_t kHeadings[] = {0x00000000u, 0x2AAAAAABu, 0x6487ED51u, 0xA0000000u,
+                              0xDEADBEEFu, 0x7FFFFFFFu, 0xBFFFFFFFu, 0x5A5A5A5Au};
 
 }  // namespace
 
@@ -105,7 +109,7 @@ int main() {
   }
   put_str("frame_cycles max=");
   put_u32(worst);
-  put_str(" budget=16000\n");
+  put_str(worst <= 16000u ? " budget=16000 within\n" : " budget=16000 OVER\n");
 
   // Where the cycles go: each kernel of the pipeline once, on values from the last case.
   {

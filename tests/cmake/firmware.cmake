@@ -66,16 +66,15 @@ add_test(NAME Firmware.HexWritten COMMAND ${CMAKE_COMMAND} -E cat ${HC_FIRMWARE_
 set_tests_properties(Firmware.HexWritten PROPERTIES LABELS unit FIXTURES_REQUIRED firmware_elf
                      PASS_REGULAR_EXPRESSION "^:[0-9A-F]+")
 
-# The frame-processing benchmark runs to completion in simavr and reports its cycle counts.
-# (Its figures are checked against the 16,000-cycle budget in docs/firmware.md by hand: the
-# current core does not meet it; a failing budget test would only hide the other results.)
+# The frame-processing benchmark runs to completion in simavr and reports its cycle counts (the
+# 16,000-cycle budget itself: Firmware.WorstFrameWithin16000Cycles, tests/cmake/fwperf.cmake).
 find_program(HC_TEST_SIMAVR simavr)
 if(HC_TEST_SIMAVR)
   add_test(NAME Firmware.FrameCyclesBenchRunsInSimavr
            COMMAND timeout 60 ${HC_TEST_SIMAVR} -m atmega2560 -f 16000000 ${HC_FIRMWARE_BENCH_ELF})
   set_tests_properties(Firmware.FrameCyclesBenchRunsInSimavr PROPERTIES LABELS unit
                        FIXTURES_REQUIRED firmware_elf TIMEOUT 90
-                       PASS_REGULAR_EXPRESSION "frame_cycles max=[0-9]+ budget=16000.*encode_frame cycles=[0-9]+")
+                       PASS_REGULAR_EXPRESSION "frame_cycles max=[0-9]+ budget=16000 [a-zA-Z]+.*encode_frame cycles=[0-9]+")
 endif()
 
 
