@@ -181,6 +181,16 @@ GenerateSummary generate_vector_set(const Scenario& s, const std::string& dir, b
   m["chain"] = vec::chain_params_to_json(cp);
   m["coefficients"] = vec::chain_coeffs_json(cp);
   m["firmware"] = firmware_setup_to_json(fws);
+  if (!std::isnan(s.accuracy.budget_p95_mm)) {
+    nlohmann::json a = {{"budget_p95_mm", s.accuracy.budget_p95_mm},
+                        {"carrier", s.accuracy.carrier},
+                        {"metric",
+                         "95th percentile (nearest rank) of the Euclidean position "
+                         "error of the carrier's valid frames against truth.csv"}};
+    if (!std::isnan(s.accuracy.paper_sigma_x_mm) && !std::isnan(s.accuracy.paper_sigma_y_mm))
+      a["paper_sigma_mm"] = {s.accuracy.paper_sigma_x_mm, s.accuracy.paper_sigma_y_mm};
+    m["accuracy"] = a;
+  }
   m["summary"] = {{"conversions", sum.conversions},
                   {"locked_fraction", {sum.locked_fraction[0], sum.locked_fraction[1]}},
                   {"full_scale_codes_while_locked", sum.saturated_codes}};

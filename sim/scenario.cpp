@@ -117,6 +117,14 @@ const KeyDef kKeys[] = {
     {"firmware.expected_count", "integer", "-", "the ADC schedule's",
      "conversions per channel per frame the firmware expects, 0 (not checked) .. 64"},
 
+    {"accuracy.budget_p95_mm", "number", "mm", "none",
+     "hypercube hil: the 95th percentile of the position error (valid frames) must not exceed it, "
+     "> 0"},
+    {"accuracy.carrier", "integer", "-", "0", "the carrier whose positions are judged, 0 or 1"},
+    {"accuracy.paper_sigma_x_mm", "number", "mm", "none",
+     "the paper's sigma X for this experiment, printed beside the run's"},
+    {"accuracy.paper_sigma_y_mm", "number", "mm", "none", "the paper's sigma Y, likewise"},
+
     {"chain.tia.rf_kohm", "number", "kOhm", "100", "TIA feedback resistor"},
     {"chain.tia.cf_pf", "number", "pF", "10", "TIA feedback capacitor"},
     {"chain.tia.hp_hz", "number", "Hz", "300", "AC-coupling corner"},
@@ -150,10 +158,10 @@ const KeyDef kKeys[] = {
      "input-referred amplifier current-noise floor"},
 };
 
-const char* const kTables[] = {"scenario",   "sensor",         "led",       "ambient",
-                               "trajectory", "vibration",      "firmware",  "chain",
-                               "chain.tia",  "chain.bandpass", "chain.pll", "chain.lockin",
-                               "chain.adc",  "chain.noise"};
+const char* const kTables[] = {
+    "scenario",       "sensor",    "led",          "ambient",   "trajectory",
+    "vibration",      "firmware",  "accuracy",     "chain",     "chain.tia",
+    "chain.bandpass", "chain.pll", "chain.lockin", "chain.adc", "chain.noise"};
 
 // Keys that apply only to one trajectory kind.
 const std::map<std::string, std::string>& kind_of_key() {
@@ -1026,6 +1034,23 @@ void read_firmware(const Reader& r, FirmwareParams& f, const std::string& origin
   f.expected_count = static_cast<uint8_t>(ec);
 }
 
+void read_accuracy(const Reader& r, AccuracyParams& a) {
+  if (r.has("accuracy.budget_p95_mm")) {
+    a.budget_p95_mm = r.number("accuracy.budget_p95_mm", 0);
+    require(r, "accuracy.budget_p95_mm", a.budget_p95_mm > 0 && a.budget_p95_mm < 1e6, "> 0 (mm)",
+            a.budget_p95_mm);
+  }
+  const int64_t c = r.integer("accuracy.carrier", a.carrier);
+  require(r, "accuracy.carrier", c == 0 || c == 1, "0 or 1", static_cast<double>(c));
+  a.carrier = static_cast<int>(c);
+  for (auto [key, v] : {std::pair{"accuracy.paper_sigma_x_mm", &a.paper_sigma_x_mm},
+                        std::pair{"accuracy.paper_sigma_y_mm", &a.paper_sigma_y_mm}}) {
+    if (!r.has(key)) continue;
+    *v = r.number(key, 0);
+    require(r, key, *v > 0, "> 0 (mm)", *v);
+  }
+}
+
 bool valid_name(const std::string& n) {
   if (n.empty() || n.size() > 100 || n == "." || n == "..") return false;
   for (char ch : n) {
@@ -1186,6 +1211,7 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
     throw ScenarioError(origin + ": chain: " + e.what());
   }
   read_firmware(r, s.firmware, origin, static_cast<uint8_t>(std::min<uint32_t>(per_channel, 64)));
+  read_accuracy(r, s.accuracy);
   try {
     (void)firmware_setup(s);  // the calibration and the firmware's own range checks
   } catch (const ScenarioError& e) {

@@ -27,6 +27,15 @@ struct FirmwareParams {
   uint8_t expected_count = 10;  // 0: not checked; default: the ADC schedule's per-channel count
 };
 
+// The [accuracy] section: what a HIL run (hypercube hil) holds the set's positions to. Recorded
+// in the manifest's "accuracy" object only when a budget is given.
+struct AccuracyParams {
+  double budget_p95_mm = std::numeric_limits<double>::quiet_NaN();  // NaN: no budget
+  int carrier = 0;  // the carrier whose positions are judged
+  double paper_sigma_x_mm = std::numeric_limits<double>::quiet_NaN();  // the paper's figure, if any
+  double paper_sigma_y_mm = std::numeric_limits<double>::quiet_NaN();
+};
+
 struct Scenario {
   std::string name;  // [scenario] name: also the vector set's folder name
   std::string description;
@@ -34,6 +43,7 @@ struct Scenario {
   uint64_t seed = 1;        // master seed: noise, ADC noise, vibration derive from it
   WorldParams world;
   FirmwareParams firmware;  // the firmware core's configuration for the golden frames
+  AccuracyParams accuracy;  // the HIL check's accuracy budget
   ChainParams chain;        // the receiver: TIA, band-pass, PLL, lock-in, ADC, schedule
   std::string source_toml;  // the file's text, as read (recorded in the manifest)
 };
