@@ -151,6 +151,23 @@ class SlotEngine {
     return ch;
   }
 
+  // The slot interrupt after a round's idle gap (the engine at slot 6 of a round): begin_slot()
+  // for slots 6 and 7 (lock_bits sampled at slot 6) and for the next round's slot 0 (t_us read
+  // there), in one call with the same state change; returns slot 0's channel.
+  uint8_t begin_round(uint32_t t_us, uint8_t lock_bits, BlockFifo* fifo) {
+    if (source_ == kSourceAdc) cur_->lock_bits &= lock_bits;
+    pos_ = 0;
+    slot_ = static_cast<uint8_t>(slot_ + 2u);
+    if (slot_ == kSlotsPerFrame) {
+      slot_ = 0;
+      if (block_ && fifo) {
+        fifo->release();
+        block_ = 0;
+      }
+    }
+    return begin_slot(t_us, 0xFFu, fifo);
+  }
+
   // Live mode: a conversion of the frame being filled (channel ch).
   void add_conversion(uint8_t ch, uint16_t code) { cur_->acc.add(ch, code); }
 

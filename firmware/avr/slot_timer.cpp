@@ -254,12 +254,13 @@ void __vector_hc_slot_full(void) {
     if (have) g_engine.add_conversion(prev, code);  // before slot 0 closes the frame
   }
   if (after_gap) {
-    // Lock lines sampled once per round (10 samples per frame), then the two idle slots.
-    g_engine.begin_slot(0, g_live ? lock_inputs() : 0xFFu, g_fifo);
-    g_engine.begin_slot(0, 0xFFu, g_fifo);
+    // Lock lines sampled once per round (10 samples per frame), the two idle slots and this one.
+    const uint8_t lock = g_live ? lock_inputs() : 0xFFu;
+    const uint32_t t_us = slot == 0 ? micros_in_isr() : 0;  // used at frame close only
+    g_engine.begin_round(t_us, lock, g_fifo);
+  } else {
+    g_engine.begin_slot(slot == 0 ? micros_in_isr() : 0, 0xFFu, g_fifo);
   }
-  const uint32_t t_us = slot == 0 ? micros_in_isr() : 0;  // used at frame close only
-  g_engine.begin_slot(t_us, 0xFFu, g_fifo);
   if (pos == kChannels - 1u) OCR1A = 3u * kSlotCycles - 1u;  // skip the idle slots' interrupts
   if (g_engine.next_slot_inner()) {
     GPIOR0 &= static_cast<uint8_t>(~_BV(kFullSlotBit));

@@ -107,13 +107,49 @@ ISR(USART0_RX_vect) {
   g_rx_head = next;
 }
 
-ISR(USART0_UDRE_vect) {
-  const uint8_t tail = g_tx_tail;
-  if (tail == g_tx_head) {
-    UCSR0B &= static_cast<uint8_t>(~_BV(UDRIE0));
-    return;
-  }
-  UCSR0A = static_cast<uint8_t>((UCSR0A & _BV(U2X0)) | _BV(TXC0));  // clear TXC0, keep U2X0
-  UDR0 = g_tx[tail];
-  g_tx_tail = static_cast<uint8_t>(tail + 1u);
+// Transmit: one byte from the ring into UDR0 per data-register-empty interrupt (7 400 a second
+// with FRAMEs at 100 Hz), TXC0 cleared with it (so uart0_tx_idle() sees the last byte leave);
+// an empty ring turns the interrupt off. In assembly, naked: it saves SREG and the four registers
+// it uses (avr-gcc's prologue also saves r0, r1 and RAMPZ: 73 cycles with the entry, 61 here).
+// The ring is 256 bytes indexed by the uint8 tail, so tail + 1 wraps by itself.
+ISR(USART0_UDRE_vect, ISR_NAKED) {
+  __asm__ __volatile__(
+      "push r24\n\t"
+      "in r24, __SREG__\n\t"
+      "push r24\n\t"
+      "push r25\n\t"
+      "push r30\n\t"
+      "push r31\n\t"
+      "lds r25, %[tail]\n\t"
+      "lds r24, %[head]\n\t"
+      "cp r25, r24\n\t"
+      "breq 1f\n\t"
+      "lds r24, %[ucsra]\n\t"  // clear TXC0 (write 1), keep U2X0
+      "andi r24, %[u2x]\n\t"
+      "ori r24, %[txc]\n\t"
+      "sts %[ucsra], r24\n\t"
+      "mov r30, r25\n\t"
+      "ldi r31, 0\n\t"
+      "subi r30, lo8(-(%[ring]))\n\t"
+      "sbci r31, hi8(-(%[ring]))\n\t"
+      "ld r24, Z\n\t"
+      "sts %[udr], r24\n\t"
+      "inc r25\n\t"
+      "sts %[tail], r25\n\t"
+      "rjmp 2f\n\t"
+      "1:\n\t"
+      "lds r24, %[ucsrb]\n\t"  // nothing to send: interrupt off
+      "andi r24, %[nudrie]\n\t"
+      "sts %[ucsrb], r24\n\t"
+      "2:\n\t"
+      "pop r31\n\t"
+      "pop r30\n\t"
+      "pop r25\n\t"
+      "pop r24\n\t"
+      "out __SREG__, r24\n\t"
+      "pop r24\n\t"
+      "reti" ::[tail] "i"(&g_tx_tail),
+      [head] "i"(&g_tx_head), [ring] "i"(g_tx), [ucsra] "i"(_SFR_MEM_ADDR(UCSR0A)),
+      [ucsrb] "i"(_SFR_MEM_ADDR(UCSR0B)), [udr] "i"(_SFR_MEM_ADDR(UDR0)), [u2x] "M"(_BV(U2X0)),
+      [txc] "M"(_BV(TXC0)), [nudrie] "M"(0xFF & ~_BV(UDRIE0)));
 }
