@@ -240,7 +240,23 @@ int main(int argc, char** argv) {
               hr.fw_major, hr.fw_minor, hr.fw_patch, reinterpret_cast<const char*>(hr.build_id),
               hr.protocol_version, hr.eeprom_status, hr.reset_flags);
 
-  // Lockstep: 50 blocks, each answered before the next is sent, each bit-exact.
+  // Lockstep: 50 blocks, each answered before the next is sent, each bit-exact against the
+  // host's fw::process_frame. A full calibration (every Eq. 1 coefficient non-zero, both signs)
+  // and the blocks' headings (kHeadingFromHost: 0.04 turn apart, every quadrant), so that every
+  // AVR-only arithmetic path of the core runs.
+  p::DeviceConfig full = p::default_device_config();
+  for (int k = 0; k < 2; ++k) {
+    full.pipeline.cal[k].phi = {-1234567 * (k + 1), 17000000, 234567, -345678, 45678 * (1 - 2 * k)};
+    full.pipeline.cal[k].psi = {456789, -567890 * (k + 1), -6789012, 16500000, -78901};
+  }
+  full.heading_source = p::kHeadingFromHost;
+  send(p::encode_set_config, full);
+  p::ConfigMsg lcm{};
+  check(wait_msg(in, 16000 * 50) && g_msgs.back().type == p::msg::kConfig &&
+            p::parse_config(g_msgs.back().payload.data(),
+                            static_cast<uint16_t>(g_msgs.back().payload.size()), &lcm) &&
+            lcm.result == fw::kCheckOk,
+        "lockstep: the full calibration accepted");
   p::SetModeMsg sm{p::kModeHilLockstep, p::kSetModeReset};
   send(p::encode_set_mode, sm);
   wait_msg(in, 16000 * 50);
@@ -248,7 +264,7 @@ int main(int argc, char** argv) {
   int frames = 0;
   int exact = 0;
   uint32_t max_cycles = 0;
-  const fw::PipelineConfig cfg = p::default_device_config().pipeline;
+  const fw::PipelineConfig cfg = full.pipeline;
   for (uint32_t i = 0; i < 50; ++i) {
     const p::SamplesMsg s = block(i);
     send(p::encode_samples, s);
@@ -264,7 +280,7 @@ int main(int argc, char** argv) {
     for (uint8_t k = 0; k < s.h.count; ++k) acc.add(static_cast<uint8_t>(k % 6), s.codes[k]);
     const bool locked[2] = {true, true};
     fw::FrameOutput out;
-    fw::process_frame(cfg, acc, locked, 0, out);  // heading source: fixed 0 (defaults)
+    fw::process_frame(cfg, acc, locked, s.h.heading_turns, out);  // heading from the block
     bool same = fm.frame_index == i;
     for (int k = 0; k < 2; ++k) {
       same = same && fm.carrier[k].flags == out.carrier[k].flags &&
