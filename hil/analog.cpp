@@ -264,7 +264,8 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
       options.timeout_ms ? options.timeout_ms : static_cast<uint32_t>(30000 + 2000 * emulated_s));
   const auto deadline = clock::now() + timeout;
   uint32_t frames_other = 0;
-  while (got.size() < n_frames && clock::now() < deadline) {
+  while (got.size() < n_frames && clock::now() < deadline &&
+         !(options.should_stop && options.should_stop())) {
     auto m = session.receive(std::chrono::milliseconds(200));
     if (!m) {
       if (!board.running()) break;
@@ -523,6 +524,38 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
     r.notes.push_back("analog: " + std::to_string(frames_other) +
                       " frames past the injected part (or repeated) ignored");
   r.complete = true;
+}
+
+SetResult run_analog(VBoard& board, Session& session, const Stimulus& st, const HarnessOptions& o) {
+  SetResult r;
+  AnalogOptions ao;
+  ao.frames = static_cast<uint32_t>(std::min<size_t>(o.max_frames, UINT32_MAX));
+  ao.should_stop = o.should_stop;
+  run_analog(
+      board, session, st, r,
+      [&](uint32_t done, uint32_t total) {
+        if (o.progress && (done % 10 == 0 || done == total)) o.progress(done, total);
+      },
+      ao);
+  // evaluate() recomputes timing, accuracy and the link from the records; the frame counts,
+  // divergences and a mismatch found here (frames or codes) are this mode's bit-exact check.
+  const uint32_t compared = r.frames_compared, exact = r.frames_exact,
+                 mismatched = r.frames_mismatched;
+  const std::vector<Divergence> div = r.divergences;
+  const Verdict inner = r.verdict;
+  const auto status = r.link.board_status;
+  r.link.blocks_sent = static_cast<uint32_t>(r.records.size());  // frames expected (no blocks)
+  r.link.board_status.reset();  // its block counters do not apply: no SAMPLES in analog mode
+  evaluate(r, st, o);
+  r.link.board_status = status;
+  r.frames_compared = compared;
+  r.frames_exact = exact;
+  r.frames_mismatched = mismatched;
+  r.divergences = div;
+  if (r.verdict != Verdict::Link && inner == Verdict::Mismatch) r.verdict = Verdict::Mismatch;
+  if (o.on_record)
+    for (const FrameRecord& rec : r.records) o.on_record(rec);
+  return r;
 }
 
 }  // namespace hc::hil

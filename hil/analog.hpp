@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "firmware/core/protocol.hpp"
+#include "hil/harness.hpp"
 #include "hil/hil_result.hpp"
 #include "hil/session.hpp"
 #include "hil/stimulus.hpp"
@@ -53,6 +54,7 @@ struct AnalogOptions {
   AnalogSource source = AnalogSource::LockinVoltage;
   // Wall-clock limit for the frames to arrive after SET_MODE (0 = 30 s + 2 s per emulated s).
   uint32_t timeout_ms = 0;
+  std::function<bool()> should_stop;  // polled while frames come in: true ends the run
 };
 
 // One scheduled conversion: set frame `frame` (live frame frame - first_frame), conversion
@@ -110,6 +112,13 @@ using AnalogProgress = std::function<void(uint32_t, uint32_t)>;
 // Link. Throws AnalogError for a set that cannot be injected.
 void run_analog(VBoard& board, Session& session, const Stimulus& stimulus, SetResult& result,
                 const AnalogProgress& progress = {}, const AnalogOptions& options = {});
+
+// The harness's entry (tools/hil_cmd.cpp): the run above with o.max_frames frames (0 = the
+// whole set), o.progress and o.should_stop; then the harness's evaluate() for timing, accuracy
+// and the link, keeping the analog comparison (frames against the host core on the traced
+// codes, the codes against simavr's transfer) as the bit-exact check; o.on_record per record.
+SetResult run_analog(VBoard& board, Session& session, const Stimulus& stimulus,
+                     const HarnessOptions& o);
 
 }  // namespace hc::hil
 

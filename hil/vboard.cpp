@@ -730,8 +730,8 @@ void VBoard::run() {
       state = avr_run(avr);
       if (state == cpu_Done || state == cpu_Crashed) break;
     }
+    s.snapshot_pins();  // before the cycle count: a waiter on the cycle sees these levels
     cycles_.store(avr->cycle);
-    s.snapshot_pins();
     cpu_state_.store(state);
     baud_.store(s.baud());
     if (state == cpu_Done) {

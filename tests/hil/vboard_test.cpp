@@ -1,13 +1,15 @@
 // Virtual board (hil/vboard.hpp) against its own AVR test program, tests/hil/avr/uart_echo.c
 // (built by tests/cmake/hil.cmake): boot, UART echo through the pty, UART flow control, the baud
 // rate the firmware set, ADC millivolt injection (direct and scheduled in emulated cycles),
-// simavr's ADC scaling, parallel instances, reset on open, and errors for bad input.
+// simavr's ADC scaling, the ADC trace, digital inputs on Mega pins, schedules armed on a register
+// write, parallel instances, reset on open, and errors for bad input.
 #include "hil/vboard.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -321,6 +323,119 @@ TEST_F(VBoardTest, RefusesAdcChannelsTheAtmega2560DoesNotHave) {
   c.adc_schedule = {AdcEvent{0, 16, 1}};
   EXPECT_THROW(VBoard b(c), VBoardError);
   EXPECT_THROW(adc_event_at_time(-1.0, 0, 0), VBoardError);
+}
+
+TEST_F(VBoardTest, AdcTraceRecordsEveryConversionTheFirmwareReads) {
+  // uart_echo's 20 boot samples of ADC0 (1 ms apart on Timer1), then one query of ADC9 (the
+  // board's own ADC8..15 path): each read with its cycle, input, millivolts in effect and code.
+  VBoardConfig c = echo_config();
+  c.adc_schedule = {adc_event_at_time(0.0, 0, 1000), adc_event_at_time(0.0105, 0, 3000),
+                    AdcEvent{0, 9, 2222}};
+  VBoard board(c);
+  board.set_adc_trace(true);
+  board.start();
+  PtyTransport t(board.pty_path());
+  ASSERT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  t.write({0xE9});
+  ASSERT_EQ(t.read_bytes(3, 2000ms).size(), 3u);
+  const std::vector<AdcRead> tr = board.drain_adc_trace();
+  ASSERT_EQ(tr.size(), 21u);
+  for (size_t i = 0; i < 20; ++i) {
+    EXPECT_EQ(tr[i].input, 0) << "read " << i;
+    EXPECT_EQ(tr[i].millivolts, i < 10 ? 1000u : 3000u) << "read " << i;
+    EXPECT_EQ(tr[i].vref_mv, 5000u);
+    EXPECT_EQ(tr[i].code, simavr_adc_code(tr[i].millivolts, 5000)) << "read " << i;
+    if (i > 1) {  // the first conversion after ADEN takes 25 ADC clocks instead of 13
+      // Timer1 ticks every 16000 cycles; the program's polling loops add a few cycles of jitter.
+      const int64_t dt = static_cast<int64_t>(tr[i].cycle - tr[i - 1].cycle);
+      EXPECT_LE(std::llabs(dt - 16000), 16) << "read " << i << ": " << dt << " cycles";
+    }
+  }
+  EXPECT_EQ(tr[20].input, 9);
+  EXPECT_EQ(tr[20].millivolts, 2222u);
+  EXPECT_EQ(tr[20].code, simavr_adc_code(2222, 5000));
+  EXPECT_TRUE(board.drain_adc_trace().empty());  // drained
+  board.set_adc_trace(false);
+  t.write({0xF1});
+  ASSERT_EQ(t.read_bytes(3, 2000ms).size(), 3u);
+  EXPECT_TRUE(board.drain_adc_trace().empty());  // off: nothing recorded
+  EXPECT_EQ(board.adc_trace_dropped(), 0u);
+}
+
+TEST_F(VBoardTest, ScheduleArmedOnTimer1StartCountsCyclesFromThatWrite) {
+  // uart_echo starts Timer1 (TCCR1B = WGM12 | CS11) first thing after reset: the same 10.5 ms
+  // split as the absolute schedule, now counted from that write.
+  VBoard board(echo_config());
+  board.schedule_at_trigger(kTimer1StartTrigger, {AdcEvent{0, 0, 1000}, AdcEvent{168000, 0, 3000}},
+                            {PinEvent{0, 2, true}});
+  board.set_adc_trace(true);
+  board.start();
+  PtyTransport t(board.pty_path());
+  ASSERT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  ASSERT_TRUE(board.trigger_cycle().has_value());
+  EXPECT_LT(*board.trigger_cycle(), 5000u);  // right after the C start-up code
+  const std::vector<AdcRead> tr = board.drain_adc_trace();
+  ASSERT_EQ(tr.size(), 20u);
+  for (size_t i = 0; i < 20; ++i) EXPECT_EQ(tr[i].code, i < 10 ? 204 : 613) << "boot sample " << i;
+  EXPECT_TRUE(board.pin_level(2));
+  EXPECT_THROW(board.schedule_at_trigger(ScheduleTrigger{0x81, 0}, {}, {}), VBoardError);
+  EXPECT_THROW(board.schedule_at_trigger(ScheduleTrigger{0x10, 1}, {}, {}), VBoardError);
+}
+
+TEST_F(VBoardTest, MegaPinsMapToTheAtmega2560PortsOfTheBoardSchematic) {
+  auto is = [](uint8_t pin, char port, uint8_t bit) {
+    const MegaPin m = mega_pin(pin);
+    return m.port == port && m.bit == bit;
+  };
+  EXPECT_TRUE(is(0, 'E', 0));  // RX0
+  EXPECT_TRUE(is(1, 'E', 1));  // TX0
+  EXPECT_TRUE(is(2, 'E', 4));  // lock detect, carrier 0 (default)
+  EXPECT_TRUE(is(3, 'E', 5));  // lock detect, carrier 1 (default)
+  EXPECT_TRUE(is(4, 'G', 5));
+  EXPECT_TRUE(is(13, 'B', 7));  // the LED
+  EXPECT_TRUE(is(14, 'J', 1));
+  EXPECT_TRUE(is(21, 'D', 0));
+  EXPECT_TRUE(is(22, 'A', 0));
+  EXPECT_TRUE(is(37, 'C', 0));
+  EXPECT_TRUE(is(49, 'L', 0));
+  EXPECT_TRUE(is(53, 'B', 0));
+  EXPECT_TRUE(is(54, 'F', 0));  // A0
+  EXPECT_TRUE(is(62, 'K', 0));  // A8
+  EXPECT_TRUE(is(69, 'K', 7));  // A15
+  EXPECT_THROW(mega_pin(70), VBoardError);
+}
+
+TEST_F(VBoardTest, DigitalInputsFollowSetPinAndTheCycleSchedule) {
+  // Real time: the "not yet" check below must not race a board that sleeps (free-running, the
+  // sleeping uart_echo runs ~140 times faster than the wall clock).
+  VBoardConfig c = echo_config();
+  c.realtime = true;
+  VBoard board(c);
+  board.start();
+  PtyTransport t(board.pty_path());
+  ASSERT_EQ(as_text(t.read_bytes(5, 3000ms)), "ECHO\n");
+  auto settle = [&] {  // two 1 ms chunk boundaries: the change applied, then snapshot
+    const uint64_t c0 = board.cycles();
+    ASSERT_TRUE(board.wait_for_cycle(c0 + 40000, 5000ms));
+  };
+  board.set_pin(2, true);
+  board.set_pin(69, true);
+  settle();
+  EXPECT_TRUE(board.pin_level(2));
+  EXPECT_FALSE(board.pin_level(3));
+  EXPECT_TRUE(board.pin_level(69));
+  const uint64_t now = board.cycles();
+  board.schedule_pins({PinEvent{now + 1600000, 3, true}, PinEvent{now + 1600000, 2, false}});
+  ASSERT_TRUE(board.wait_for_cycle(now + 400000, 5000ms));
+  EXPECT_TRUE(board.pin_level(2));  // not yet (75 ms of margin)
+  EXPECT_FALSE(board.pin_level(3));
+  ASSERT_TRUE(board.wait_for_cycle(now + 1640000, 5000ms));
+  EXPECT_FALSE(board.pin_level(2));
+  EXPECT_TRUE(board.pin_level(3));
+  EXPECT_THROW(board.set_pin(0, true), VBoardError);  // UART0
+  EXPECT_THROW(board.set_pin(1, true), VBoardError);
+  EXPECT_THROW(board.set_pin(70, true), VBoardError);
+  EXPECT_THROW(board.schedule_pins({PinEvent{0, 1, true}}), VBoardError);
 }
 
 }  // namespace
