@@ -391,6 +391,25 @@ void check_pipeline_kernels() {
   report(ro);
 }
 
+// proto::crc16_update's table step against the bit-at-a-time division: every byte with every
+// high byte of the running CRC (the table index), the low byte varied with them.
+void check_crc16() {
+  Tally t = {"crc16_update", 0, 0};
+  for (uint16_t hi = 0; hi < 256; ++hi) {
+    for (uint16_t b = 0; b < 256; ++b) {
+      const uint16_t crc = static_cast<uint16_t>((hi << 8) | ((hi * 31u + b * 7u) & 0xFFu));
+      ++t.cases;
+      if (proto::crc16_update(crc, static_cast<uint8_t>(b)) !=
+          proto::crc16_update_bitwise(crc, static_cast<uint8_t>(b)))
+        first_mismatch(&t, crc, b);
+    }
+  }
+  static const uint8_t kCheck[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
+  ++t.cases;
+  if (proto::crc16(kCheck, sizeof kCheck) != proto::kCrc16Check) first_mismatch(&t, 0, 0);
+  report(t);
+}
+
 // proto::encode_frame's direct path against the FrameWriter encoding of the same message:
 // random fields, many of them with zero bytes (so COBS has blocks of every length), every
 // capacity around the frame's size.
@@ -467,6 +486,7 @@ int main() {
   check_word_kernels();
   check_pipeline_kernels();
   check_encode_frame();
+  check_crc16();
   time_mul32x32();
   put_str("fixed_avr_check total_mismatches=");
   put_u32(total_mismatches);
