@@ -260,6 +260,11 @@ Moments moments(const std::vector<double>& v) {
 }
 
 void check_timing(SetResult& r, const Stimulus& st, const HarnessOptions& o) {
+  const bool cycles_judged = r.mode == HilMode::Lockstep && o.lockstep_in_flight == 1;
+  if (!cycles_judged)
+    r.notes.push_back(
+        "timing: processing cycles include the interrupts that hit each frame "
+        "(reported, not judged against the budget)");
   TimingResult& t = r.timing;
   t.cycles_budget = o.cycles_budget;
   t.period_tolerance_pct = o.period_tolerance_pct;
@@ -284,7 +289,7 @@ void check_timing(SetResult& r, const Stimulus& st, const HarnessOptions& o) {
     prev = &rec;
   }
   t.cycles_mean = frames ? static_cast<double>(cycles_sum) / static_cast<double>(frames) : 0.0;
-  t.cycles_ok = t.cycles_max <= t.cycles_budget;
+  t.cycles_ok = t.cycles_max <= t.cycles_budget || !cycles_judged;
   t.frames_per_wall_s = t.wall_s > 0 ? static_cast<double>(frames) / t.wall_s : 0.0;
   const Moments b = moments(board_dt), h = moments(host_dt);
   t.periods = b.n;

@@ -21,7 +21,8 @@
 //   timing     period of the board's timestamps over consecutive frames (realtime: mean within
 //              period_tolerance_pct of the set's 10 ms, std, min, max), host arrival intervals
 //              (reported, not judged: the host's scheduler is not the board's clock), the
-//              processing cycles of every frame against cycles_budget, the underruns.
+//              processing cycles of every frame against cycles_budget (lockstep with one block
+//              in flight: the processing alone), the underruns.
 //   accuracy   sim/analyze's statistics of the board's positions against truth.csv for the
 //              set's accuracy carrier; p95 against the set's budget.
 //   link       lost frames = blocks sent - frames received; the board's STATUS splits them into
@@ -47,11 +48,16 @@ struct HarnessOptions {
   HilMode mode = HilMode::Lockstep;
   double seconds = 0;     // realtime: stream this long, repeating the set (0: the set once)
   size_t max_frames = 0;  // 0: all (after `seconds`)
-  size_t lockstep_in_flight = 2;
+  // 1: nothing reaches the board while it processes a block, so a FRAME's cycles are the
+  // processing alone (what the budget is for); 2 keeps the link busier (fault injection).
+  size_t lockstep_in_flight = 1;
   size_t prefill = 4;  // realtime: blocks queued before the board's schedule starts
   // Longest wait for a FRAME (lockstep: also the adaptive wait's upper bound).
   std::chrono::milliseconds frame_timeout{1000};
-  uint32_t cycles_budget = 16000;  // 1 ms of the 10 ms frame at 16 MHz (issue 5)
+  // 1 ms of the 10 ms frame at 16 MHz (issue 5). Judged in lockstep with one block in flight,
+  // where a FRAME's cycles are the processing alone; in real time they include the slot and
+  // UART interrupts that hit the frame's processing, and are reported, not judged.
+  uint32_t cycles_budget = 16000;
   double period_tolerance_pct = 0.1;
   bool fault_injection = false;  // a FaultTransport is in the link: losses allowed if accounted
   std::function<void(const FrameRecord&)> on_record;        // each record once final

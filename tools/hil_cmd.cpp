@@ -1,0 +1,279 @@
+// `hypercube hil (--port PORT | --vboard FW.elf) SET... [--mode lockstep|realtime|analog]`: the
+// HIL check of the firmware on a board against vector sets (issue 6, docs/hil.md). Every set is
+// loaded and checked before the board is touched (a bad set is exit 2, nothing run). Then one
+// session: the §7 handshake, and per set the harness (hil/harness.hpp). As it goes it writes,
+// under -o OUT: <set>_<mode>.frames.csv (every block's record, a line as each becomes final),
+// summary.json (rewritten atomically after every set, complete=false until the run ends); at
+// the end junit.xml and report.html with the plots. Exit codes: hil/hil_result.hpp.
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hil/analog.hpp"
+#include "hil/fault_transport.hpp"
+#include "hil/harness.hpp"
+#include "hil/open_transport.hpp"
+#include "hil/pty_transport.hpp"
+#include "hil/session.hpp"
+#include "hil/stimulus.hpp"
+#include "hil/vboard.hpp"
+#include "tools/command.hpp"
+#include "tools/hil_report.hpp"
+
+namespace hc::tools {
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_stop_signal(int) {
+  g_stop = 1;
+}
+
+struct HilOpts {
+  std::string port, vboard_elf;
+  std::vector<std::string> sets;
+  std::string mode = "lockstep";
+  double seconds = 0;
+  size_t frames = 0;
+  std::string out = "out/hil";
+  std::string junit;
+  uint32_t cycles_budget = 16000;
+  double period_tolerance_pct = 0.1;
+  double inject_faults = 0;
+  uint64_t fault_seed = 1;
+  bool bootloader = false;
+  int handshake_timeout_s = proto::kHandshakeTimeoutMs / 1000;
+  bool quiet = false;
+  bool no_report = false;
+};
+
+hil::HilMode parse_mode(const std::string& m) {
+  if (m == "lockstep") return hil::HilMode::Lockstep;
+  if (m == "realtime") return hil::HilMode::Realtime;
+  return hil::HilMode::Analog;  // CLI::IsMember has checked it
+}
+
+std::string now_iso() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+int run_hil(const HilOpts& o) {
+  const hil::HilMode mode = parse_mode(o.mode);
+  if (mode == hil::HilMode::Analog && o.vboard_elf.empty())
+    throw std::invalid_argument(
+        "--mode analog injects millivolts into the ADC pins of the virtual board: it needs "
+        "--vboard FW.elf (a real board's ADC is driven by the real demodulator)");
+  if (o.inject_faults < 0 || o.inject_faults > 0.5)
+    throw std::invalid_argument("--inject-faults " + std::to_string(o.inject_faults) +
+                                ": a per-byte probability in [0, 0.5]");
+  // Every set first: bad input is exit 2 before the board is touched.
+  std::vector<hil::Stimulus> stimuli;
+  for (const std::string& dir : o.sets) stimuli.push_back(hil::load_stimulus(dir));
+
+  std::filesystem::create_directories(o.out);
+  nlohmann::json info = {{"sets", o.sets},
+                         {"mode", o.mode},
+                         {"started", now_iso()},
+                         {"cycles_budget", o.cycles_budget},
+                         {"period_tolerance_pct", o.period_tolerance_pct}};
+  if (o.inject_faults > 0)
+    info["fault_injection"] = {{"p_flip_per_byte", o.inject_faults}, {"seed", o.fault_seed}};
+
+  std::unique_ptr<hil::VBoard> board;
+  std::unique_ptr<hil::Transport> link;
+  std::string where;
+  hil::HandshakeTiming timing;
+  timing.timeout = std::chrono::seconds(o.handshake_timeout_s);
+  if (!o.vboard_elf.empty()) {
+    hil::VBoard::set_simavr_log_level(1);
+    hil::VBoardConfig c;
+    c.elf = o.vboard_elf;
+    c.realtime = mode != hil::HilMode::Lockstep;  // lockstep runs as fast as the host can
+    if (o.bootloader) {
+      c.bootloader_hex = hil::default_bootloader_hex();
+      if (c.bootloader_hex.empty())
+        throw std::invalid_argument(
+            "--bootloader: Debian's stk500v2 bootloader is not installed "
+            "(package arduino-core-avr; run tools/setup.sh)");
+      c.reset_on_open = true;
+      c.realtime = true;  // the bootloader's wait is counted in emulated time
+    }
+    board = std::make_unique<hil::VBoard>(c);
+    board->start();
+    link = std::make_unique<hil::PtyTransport>(board->port_path(), proto::kBaudRate);
+    where = "virtual board " + board->pty_path();
+    if (!o.bootloader) timing.boot_wait = std::chrono::milliseconds(0);  // no reset on open
+    info["board"] = {{"kind", "virtual"}, {"elf", o.vboard_elf}, {"pty", board->pty_path()}};
+  } else {
+    hil::SerialOptions so;
+    so.baud = proto::kBaudRate;
+    link = hil::open_transport(o.port, so);
+    where = o.port;
+    // A serial port's transport pulsed DTR and waited for the bootloader already; a pty (a
+    // virtual board started by `hypercube vboard`, maybe resetting on open) gets §7's wait.
+    if (hil::transport_kind_for(o.port) == hil::TransportKind::Serial)
+      timing.boot_wait = std::chrono::milliseconds(0);
+    info["board"] = {
+        {"kind", hil::transport_kind_for(o.port) == hil::TransportKind::Serial ? "serial" : "pty"},
+        {"port", o.port}};
+  }
+  hil::FaultTransport* faults = nullptr;
+  if (o.inject_faults > 0) {
+    hil::FaultConfig fc;
+    fc.seed = o.fault_seed;
+    fc.p_flip = o.inject_faults;
+    auto ft = std::make_unique<hil::FaultTransport>(std::move(link), fc);
+    faults = ft.get();
+    link = std::move(ft);
+  }
+  hil::Session session(*link, where);
+  if (faults) session.set_reply_policy(std::chrono::milliseconds(300), 20);
+
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  if (!o.quiet) std::fprintf(stderr, "hil: handshake with %s ...\n", where.c_str());
+  const hil::BoardInfo bi = session.handshake(timing);
+  if (!o.quiet)
+    std::fprintf(stderr, "hil: firmware %s (build %s), protocol %u, %s; handshake %.2f s\n",
+                 bi.firmware_version.c_str(), bi.build_id.c_str(), bi.hello.protocol_version,
+                 bi.eeprom_status.c_str(), bi.handshake_s);
+  info["firmware"] = {{"version", bi.firmware_version},
+                      {"build_id", bi.build_id},
+                      {"protocol_version", bi.hello.protocol_version},
+                      {"eeprom", bi.eeprom_status},
+                      {"handshake_s", bi.handshake_s}};
+
+  std::vector<hil::SetResult> results;
+  for (const hil::Stimulus& st : stimuli) {
+    if (g_stop) break;
+    hil::HarnessOptions ho;
+    ho.mode = mode;
+    ho.seconds = o.seconds;
+    ho.max_frames = o.frames;
+    ho.cycles_budget = o.cycles_budget;
+    ho.period_tolerance_pct = o.period_tolerance_pct;
+    ho.fault_injection = faults != nullptr;
+    if (faults) ho.lockstep_in_flight = 2;  // a lost frame is seen at the next one, not a timeout
+    ho.should_stop = [] { return g_stop != 0; };
+    const std::string tag = st.name + "_" + o.mode;
+    FrameLog log(o.out + "/" + tag + ".frames.csv");
+    ho.on_record = [&](const hil::FrameRecord& r) { log.add(r); };
+    // A partial result in the summary while the set runs: an interrupted run says how far it got.
+    hil::SetResult running;
+    running.name = st.name;
+    running.dir = st.dir;
+    running.mode = mode;
+    running.port = where;
+    running.board = bi;
+    std::vector<hil::SetResult> partial = results;
+    partial.push_back(running);
+    write_summary(o.out, partial, info);
+    const auto t0 = std::chrono::steady_clock::now();
+    ho.progress = [&](size_t done, size_t total) {
+      if (o.quiet) return;
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::fprintf(stderr, "%shil: %s %s: %zu/%zu frames, %.1f s%s", tty ? "\r" : "",
+                   st.name.c_str(), o.mode.c_str(), done, total, s, tty ? "" : "\n");
+    };
+    hil::SetResult r;
+    if (mode == hil::HilMode::Analog) {
+      r = hil::run_analog(*board, session, st, ho);
+    } else {
+      r = hil::run_set(session, bi, st, ho);
+    }
+    if (faults) {
+      r.link.faults_injected = faults->events().size();
+      r.notes.push_back("fault injection: " + std::to_string(faults->events().size()) +
+                        " bytes corrupted so far (p = " + std::to_string(o.inject_faults) +
+                        " per byte, both directions, seed " + std::to_string(o.fault_seed) + ")");
+    }
+    log.close();
+    if (!o.quiet)
+      std::fprintf(stderr, "%shil: %s %s: %s (%u/%u frames bit-exact, %.1f s)\n", tty ? "\r" : "",
+                   st.name.c_str(), o.mode.c_str(), hil::verdict_name(r.verdict), r.frames_exact,
+                   r.frames_compared,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    results.push_back(std::move(r));
+    write_summary(o.out, results, info);
+    if (!results.back().link.failure.empty() && results.back().link.disconnected) break;
+  }
+  if (g_stop) info["interrupted"] = true;
+  info["finished"] = now_iso();
+  write_summary(o.out, results, info);
+  write_junit(o.junit.empty() ? o.out + "/junit.xml" : o.junit, results);
+  if (!o.no_report) {
+    const std::string problem = write_html_report(o.out, results, info);
+    if (!problem.empty()) std::fprintf(stderr, "hil: report: %s\n", problem.c_str());
+  }
+  print_summary(std::cout, results);
+  std::cout << "report: " << o.out << "/report.html (summary.json, junit.xml, *.frames.csv)\n";
+  if (board) board->stop();
+  std::vector<hil::Verdict> verdicts;
+  for (const auto& r : results) verdicts.push_back(r.verdict);
+  if (g_stop) {
+    std::fprintf(stderr, "hil: interrupted: %zu of %zu sets ran; the files say how far\n",
+                 results.size(), stimuli.size());
+    return static_cast<int>(hil::Verdict::Link);
+  }
+  return hil::exit_code(verdicts);
+}
+
+const CommandRegistrar kHil(60, [](CLI::App& app) {
+  auto o = std::make_shared<HilOpts>();
+  CLI::App* sub = app.add_subcommand(
+      "hil",
+      "HIL check: stream vector sets to a board (a real Mega or the virtual board) and compare "
+      "its frames bit for bit, its 100 Hz timing and its accuracy (docs/hil.md)");
+  auto* port = sub->add_option("--port", o->port,
+                               "serial port of a real Mega (/dev/ttyACM0), or a pty of "
+                               "`hypercube vboard`");
+  auto* vb = sub->add_option("--vboard", o->vboard_elf,
+                             "run the virtual board in-process with this firmware ELF");
+  port->excludes(vb);
+  vb->excludes(port);
+  sub->add_option("sets", o->sets, "vector set folders")->required()->check(CLI::ExistingDirectory);
+  sub->add_option("--mode", o->mode, "lockstep (default), realtime or analog (virtual board)")
+      ->check(CLI::IsMember({"lockstep", "realtime", "analog"}));
+  sub->add_option("--seconds", o->seconds,
+                  "realtime: stream this long, repeating the set (default: the set once)")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--frames", o->frames, "stream at most this many frames of each set");
+  sub->add_option("-o,--out", o->out, "output folder (default out/hil)");
+  sub->add_option("--junit", o->junit, "JUnit XML path (default OUT/junit.xml)");
+  sub->add_option("--cycles-budget", o->cycles_budget,
+                  "worst-case processing cycles a frame may take (default 16000: 1 ms at 16 MHz)");
+  sub->add_option("--period-tolerance", o->period_tolerance_pct,
+                  "realtime: allowed error of the mean frame period, % (default 0.1)");
+  sub->add_option("--inject-faults", o->inject_faults,
+                  "flip one bit in this fraction of the link's bytes, both directions (tests the "
+                  "link accounting; e.g. 0.01)");
+  sub->add_option("--fault-seed", o->fault_seed, "seed of the injected faults (default 1)");
+  sub->add_flag("--bootloader", o->bootloader,
+                "virtual board: load the Mega's stk500v2 bootloader and reset on open (the "
+                "handshake then waits for it, as on a real Mega)");
+  sub->add_option("--handshake-timeout", o->handshake_timeout_s,
+                  "give up the handshake after this many seconds (default 11)");
+  sub->add_flag("--no-report", o->no_report, "skip report.html and its plots");
+  sub->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
+  sub->callback([sub] {
+    if (sub->count("--port") + sub->count("--vboard") != 1)
+      throw CLI::ValidationError("hil", "give the board: --port PORT or --vboard FW.elf");
+  });
+  return std::pair<CLI::App*, Runner>(sub, [o] { return run_hil(*o); });
+});
+
+}  // namespace
+
+}  // namespace hc::tools
