@@ -21,51 +21,11 @@ using hil::HilMode;
 using hil::SetResult;
 using hil::Verdict;
 
-// The names of hil/hil_result.hpp (hil_mode_name / verdict_name), kept here so that the report
-// does not depend on the harness's object files (the hypercube program links every tools/*.cpp).
 const char* mode_str(HilMode m) {
-  switch (m) {
-    case HilMode::Lockstep:
-      return "lockstep";
-    case HilMode::Realtime:
-      return "realtime";
-    case HilMode::Analog:
-      return "analog";
-  }
-  return "unknown";
+  return hil::hil_mode_name(m);
 }
-
 const char* verdict_str(Verdict v) {
-  switch (v) {
-    case Verdict::Pass:
-      return "pass";
-    case Verdict::Mismatch:
-      return "mismatch";
-    case Verdict::Timing:
-      return "timing";
-    case Verdict::Accuracy:
-      return "accuracy";
-    case Verdict::Link:
-      return "link";
-  }
-  return "unknown";
-}
-
-// hil/hil_result.hpp's order: link worst, then mismatch, timing, accuracy, pass.
-int verdict_rank(Verdict v) {
-  switch (v) {
-    case Verdict::Link:
-      return 4;
-    case Verdict::Mismatch:
-      return 3;
-    case Verdict::Timing:
-      return 2;
-    case Verdict::Accuracy:
-      return 1;
-    case Verdict::Pass:
-      return 0;
-  }
-  return 0;
+  return hil::verdict_name(v);
 }
 
 std::string fmt(const char* f, ...) __attribute__((format(printf, 1, 2)));
@@ -768,10 +728,9 @@ std::map<std::string, size_t> lost_by_reason(const hil::SetResult& r) {
 }
 
 hil::Verdict worst_verdict(const std::vector<hil::SetResult>& sets) {
-  Verdict w = Verdict::Pass;
-  for (const auto& s : sets)
-    if (verdict_rank(s.verdict) > verdict_rank(w)) w = s.verdict;
-  return w;
+  std::vector<Verdict> v;
+  for (const auto& s : sets) v.push_back(s.verdict);
+  return static_cast<Verdict>(hil::exit_code(v));
 }
 
 std::string set_folder_name(const hil::SetResult& r) {
@@ -1031,6 +990,14 @@ std::string frame_log_line(const hil::FrameRecord& rec) {
   return s;
 }
 
+std::string frame_log_path(const std::string& out_dir, const hil::SetResult& r) {
+  const fs::path d = fs::path(out_dir) / set_folder_name(r);
+  std::error_code ec;
+  fs::create_directories(d, ec);
+  if (ec) throw std::runtime_error("cannot create the folder " + d.string() + ": " + ec.message());
+  return (d / "frames.csv").string();
+}
+
 FrameLog::FrameLog(const std::string& path) : path_(path) {
   f_ = std::fopen(path.c_str(), "w");
   if (!f_)
@@ -1073,7 +1040,8 @@ std::string json_text(const nlohmann::json& v) {
   return v.is_string() ? v.get<std::string>() : v.dump();
 }
 
-void set_section(std::ostringstream& o, const SetResult& r, const std::vector<Plot>& plots) {
+void set_section(std::ostringstream& o, const std::string& out_dir, const SetResult& r,
+                 const std::vector<Plot>& plots) {
   const std::string id = set_folder_name(r);
   o << "<section id=\"" << h(id) << "\">\n<h2>" << h(r.name) << " (" << mode_str(r.mode)
     << "): <span class=\"v-" << verdict_str(r.verdict) << "\">" << verdict_str(r.verdict)
@@ -1081,6 +1049,10 @@ void set_section(std::ostringstream& o, const SetResult& r, const std::vector<Pl
   o << "<p>" << h(r.dir) << " on " << h(r.port) << "; firmware " << h(r.board.firmware_version)
     << " build " << h(r.board.build_id) << ", " << h(r.board.eeprom_status) << ".</p>\n";
 
+  const std::string log = id + "/frames.csv";
+  if (fs::exists(fs::path(out_dir) / log))
+    o << "<p>Every block sent, frame by frame: <a href=\"" << h(log) << "\">" << h(log)
+      << "</a>.</p>\n";
   o << "<table class=\"checks\"><tr><th>check</th><th>result</th><th>figures</th></tr>\n";
   for (const auto& c : checks(r))
     o << "<tr class=\"" << status_str(c.status) << "\"><td>" << h(c.name) << "</td><td>"
@@ -1258,7 +1230,7 @@ std::string write_html_report(const std::string& out_dir, const std::vector<hil:
        "arrival intervals; p95: 95th percentile of the position error.</p>\n";
   if (!problems.empty()) o << "<p class=\"missing\">" << h(problems) << "</p>\n";
 
-  for (size_t i = 0; i < sets.size(); ++i) set_section(o, sets[i], plots[i]);
+  for (size_t i = 0; i < sets.size(); ++i) set_section(o, out_dir, sets[i], plots[i]);
   o << "</body>\n</html>\n";
   write_file_atomic((fs::path(out_dir) / "report.html").string(), o.str());
   return problems;

@@ -73,6 +73,10 @@ class FrameLog {
   size_t lines_ = 0;
 };
 
+// Where a set's frame log goes: out_dir/<set>_<mode>/frames.csv (the folder is created). The
+// HTML report links it from the set's section when it is there.
+std::string frame_log_path(const std::string& out_dir, const hil::SetResult& r);
+
 // The header line's columns, in order.
 std::vector<std::string> frame_log_columns();
 // One CSV line (without the line end) for a record.

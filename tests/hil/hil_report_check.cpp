@@ -500,6 +500,10 @@ TEST(HilReportTest, HtmlReportReferencesEveryPlotAndEachExists) {
     GTEST_SKIP() << "gnuplot not installed (tools/setup.sh installs gnuplot-nox)";
   const fs::path d = fresh_dir("html");
   const auto sets = four_sets();
+  {
+    hc::tools::FrameLog log(hc::tools::frame_log_path(d.string(), sets[3]));
+    for (const auto& r : sets[3].records) log.add(r);
+  }
   const std::string problems =
       hc::tools::write_html_report(d.string(), sets, {{"command", "hypercube hil <&>"}});
   EXPECT_EQ(problems, "");
@@ -526,6 +530,9 @@ TEST(HilReportTest, HtmlReportReferencesEveryPlotAndEachExists) {
     }
   }
   EXPECT_EQ(count(html, "<img src="), plots);
+  // The frame log, where the harness wrote one, is linked.
+  EXPECT_NE(html.find("<a href=\"edge_fov_exit_lockstep/frames.csv\">"), std::string::npos);
+  EXPECT_EQ(count(html, "/frames.csv\">"), 1u);
   // Where there is nothing to draw the report says so.
   EXPECT_NE(html.find("Trajectory: not drawn, no accuracy data."), std::string::npos);
   // The summary table: one row per set, with the figures.
