@@ -14,6 +14,7 @@
 #ifndef HC_FIRMWARE_APP_SLOT_ENGINE_HPP
 #define HC_FIRMWARE_APP_SLOT_ENGINE_HPP
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "firmware/core/frame_pipeline.hpp"
@@ -180,6 +181,11 @@ class SlotEngine {
     slot_ = static_cast<uint8_t>(slot_ + 1u);
     return pos_ < kChannels;
   }
+  // Byte offsets of the state the lean slot handler reads and writes in assembly
+  // (firmware/avr/slot_timer.cpp: slot_, pos_ and cur_, the frame being filled).
+  static constexpr uint8_t slot_offset() { return offsetof(SlotEngine, slot_); }
+  static constexpr uint8_t pos_offset() { return offsetof(SlotEngine, pos_); }
+  static constexpr uint8_t cur_offset() { return offsetof(SlotEngine, cur_); }
   // True when the next begin_slot() may be begin_inner_slot(): ADC source, position 1..5.
   bool next_slot_inner() const { return source_ == kSourceAdc && pos_ >= 1 && pos_ < kChannels; }
 

@@ -196,7 +196,7 @@ using namespace hc::fw::hw;
 // interrupt routine (avr-gcc's signal prologue) that saves only the registers it uses; one
 // handler with both paths would save the full path's 22 registers on every slot.
 extern "C" void __vector_hc_slot_full(void) __attribute__((signal, used, externally_visible));
-extern "C" void __vector_hc_slot_inner(void) __attribute__((signal, used, externally_visible));
+extern "C" void __vector_hc_slot_inner(void) __attribute__((naked, used, externally_visible));
 
 ISR(TIMER1_COMPA_vect, ISR_NAKED) {
   __asm__ __volatile__(
@@ -206,25 +206,145 @@ ISR(TIMER1_COMPA_vect, ISR_NAKED) {
       [bit] "I"(kFullSlotBit));
 }
 
-// Live mode, slot 1..5 of a round: the same steps as the full handler takes for such a slot.
+// Live mode, slot 1..5 of a round: the steps the full handler takes for such a slot (ADC read,
+// the next conversion started, FrameAccumulator::add() of the previous code, begin_inner_slot()),
+// in assembly: SREG and eight registers saved, where avr-gcc's prologue for the C form also
+// saved r0, r1 and RAMPZ and its body was longer (176 cycles). The channel of the pending
+// conversion is always 0..5 or kSlotIdle here (g_pending_channel is only ever set to a slot
+// position), so add()'s channel test is not repeated. The same sequence in C is the full
+// handler's live path.
+static_assert(offsetof(FrameInputs, acc) == 0, "the lean handler addresses cur_->acc at cur_");
 void __vector_hc_slot_inner(void) {
-  const uint8_t pos = static_cast<uint8_t>(g_engine.slot() % kSlotsPerRound);  // 1..5
-  const uint8_t prev = g_pending_channel;
-  if (ADCSRA & _BV(ADSC)) {
-    g_late = static_cast<uint16_t>(g_late + 1u);  // still converting: drop it, start nothing
-    g_pending_channel = kSlotIdle;
-  } else {
-    uint16_t code = 0;
-    if (prev != kSlotIdle) code = ADC;
-    g_pending_channel = pos;
-    select_input(g_adc_pin[pos]);
-    ADCSRA = kAdcsraBase | _BV(ADIF) | _BV(ADSC);
-    if (prev != kSlotIdle) g_engine.add_conversion(prev, code);
-  }
-  if (!g_engine.begin_inner_slot()) {
-    OCR1A = 3u * kSlotCycles - 1u;  // slot 5: skip the idle slots' interrupts
-    GPIOR0 |= _BV(kFullSlotBit);    // the next one closes the round
-  }
+  __asm__ __volatile__(
+      "push r24\n\t"
+      "in r24, __SREG__\n\t"
+      "push r24\n\t"
+      "push r25\n\t"
+      "push r22\n\t"
+      "push r23\n\t"
+      "push r26\n\t"
+      "push r27\n\t"
+      "push r30\n\t"
+      "push r31\n\t"
+      "lds r24, %[adcsra]\n\t"
+      "sbrc r24, %[adsc]\n\t"
+      "rjmp 8f\n\t"           // still converting: drop it, start nothing
+      "lds r25, %[pend]\n\t"  // prev: the pending conversion's channel
+      "cpi r25, %[idle]\n\t"
+      "breq 1f\n\t"
+      "lds r22, %[adcl]\n\t"  // code = ADC (low byte first)
+      "lds r23, %[adcl]+1\n\t"
+      "1:\n\t"
+      "lds r30, %[eng]+%[oslot]\n\t"
+      "andi r30, %[posmask]\n\t"  // pos = slot % 8 (1..5)
+      "sts %[pend], r30\n\t"
+      "ldi r31, 0\n\t"
+      "subi r30, lo8(-(%[pins]))\n\t"
+      "sbci r31, hi8(-(%[pins]))\n\t"
+      "ld r24, Z\n\t"           // ADC input of channel pos
+      "lds r30, %[adcsrb]\n\t"  // MUX5 = bit 3 of the input
+      "andi r30, %[nmux5]\n\t"
+      "sbrc r24, 3\n\t"
+      "ori r30, %[mux5]\n\t"
+      "sts %[adcsrb], r30\n\t"
+      "andi r24, 7\n\t"
+      "ori r24, %[refs0]\n\t"
+      "sts %[admux], r24\n\t"
+      "ldi r24, %[start]\n\t"
+      "sts %[adcsra], r24\n\t"
+      "cpi r25, %[idle]\n\t"
+      "breq 5f\n\t"
+      // add(prev, code): X = cur + prev (count), Z = cur + 2 prev (sum, max_code)
+      "lds r30, %[eng]+%[ocur]\n\t"
+      "lds r31, %[eng]+%[ocur]+1\n\t"
+      "movw r26, r30\n\t"
+      "add r26, r25\n\t"
+      "brcc 2f\n\t"
+      "inc r27\n\t"
+      "2:\n\t"
+      "add r30, r25\n\t"
+      "brcc 3f\n\t"
+      "inc r31\n\t"
+      "3:\n\t"
+      "add r30, r25\n\t"
+      "brcc 4f\n\t"
+      "inc r31\n\t"
+      "4:\n\t"
+      "ldd r24, Z+%[omax]\n\t"  // if (code > max_code) max_code = code
+      "ldd r25, Z+%[omax]+1\n\t"
+      "cp r24, r22\n\t"
+      "cpc r25, r23\n\t"
+      "brsh 6f\n\t"
+      "std Z+%[omax], r22\n\t"
+      "std Z+%[omax]+1, r23\n\t"
+      "6:\n\t"
+      "cpi r23, 4\n\t"  // c = min(code, 1023)
+      "brlo 7f\n\t"
+      "ldi r22, 0xFF\n\t"
+      "ldi r23, 3\n\t"
+      "7:\n\t"
+      "adiw r26, %[ocount]\n\t"
+      "ld r24, X\n\t"
+      "cpi r24, %[maxconv]\n\t"  // if (count < 64) sum += c
+      "brsh 9f\n\t"
+      "ld r25, Z\n\t"
+      "add r25, r22\n\t"
+      "st Z, r25\n\t"
+      "ldd r25, Z+1\n\t"
+      "adc r25, r23\n\t"
+      "std Z+1, r25\n\t"
+      "9:\n\t"
+      "cpi r24, 255\n\t"  // if (count < 255) ++count
+      "breq 5f\n\t"
+      "inc r24\n\t"
+      "st X, r24\n\t"
+      "5:\n\t"
+      // begin_inner_slot(): ++pos, ++slot; after slot 5 the idle slots have no interrupt
+      "lds r24, %[eng]+%[opos]\n\t"
+      "inc r24\n\t"
+      "sts %[eng]+%[opos], r24\n\t"
+      "lds r25, %[eng]+%[oslot]\n\t"
+      "inc r25\n\t"
+      "sts %[eng]+%[oslot], r25\n\t"
+      "cpi r24, %[nch]\n\t"
+      "brlo 10f\n\t"
+      "ldi r25, hi8(%[gap])\n\t"  // OCR1A = 3 slots - 1, high byte first
+      "sts %[ocr1a]+1, r25\n\t"
+      "ldi r25, lo8(%[gap])\n\t"
+      "sts %[ocr1a], r25\n\t"
+      "sbi %[gpior], %[bit]\n\t"  // the next interrupt closes the round: full handler
+      "10:\n\t"
+      "pop r31\n\t"
+      "pop r30\n\t"
+      "pop r27\n\t"
+      "pop r26\n\t"
+      "pop r23\n\t"
+      "pop r22\n\t"
+      "pop r25\n\t"
+      "pop r24\n\t"
+      "out __SREG__, r24\n\t"
+      "pop r24\n\t"
+      "reti\n\t"
+      "8:\n\t"
+      "lds r24, %[late]\n\t"
+      "lds r25, %[late]+1\n\t"
+      "adiw r24, 1\n\t"
+      "sts %[late]+1, r25\n\t"
+      "sts %[late], r24\n\t"
+      "ldi r24, %[idle]\n\t"
+      "sts %[pend], r24\n\t"
+      "rjmp 5b" ::[adcsra] "i"(_SFR_MEM_ADDR(ADCSRA)),
+      [adsc] "n"(ADSC), [adcl] "i"(_SFR_MEM_ADDR(ADCL)), [adcsrb] "i"(_SFR_MEM_ADDR(ADCSRB)),
+      [admux] "i"(_SFR_MEM_ADDR(ADMUX)), [ocr1a] "i"(_SFR_MEM_ADDR(OCR1AL)),
+      [gpior] "I"(_SFR_IO_ADDR(GPIOR0)), [bit] "I"(kFullSlotBit), [pend] "i"(&g_pending_channel),
+      [late] "i"(&g_late), [pins] "i"(g_adc_pin), [eng] "i"(&g_engine),
+      [oslot] "n"(SlotEngine::slot_offset()), [opos] "n"(SlotEngine::pos_offset()),
+      [ocur] "n"(SlotEngine::cur_offset()), [omax] "n"(offsetof(FrameAccumulator, max_code)),
+      [ocount] "n"(offsetof(FrameAccumulator, count)), [idle] "n"(kSlotIdle),
+      [posmask] "n"(kSlotsPerRound - 1), [nch] "n"(kChannels),
+      [maxconv] "n"(kMaxConversionsPerChannel), [mux5] "n"(_BV(MUX5)),
+      [nmux5] "n"(0xFF & ~_BV(MUX5)), [refs0] "n"(_BV(REFS0)),
+      [start] "n"(kAdcsraBase | _BV(ADIF) | _BV(ADSC)), [gap] "i"(3u * kSlotCycles - 1u));
 }
 
 void __vector_hc_slot_full(void) {

@@ -407,6 +407,28 @@ int main(int argc, char** argv) {
   check(live >= 99 && live <= 101 && codes_ok,
         "live: 100 frames/s of the injected millivolts' codes");
   check(min_d >= 9990 && max_d <= 10010, "live: frame period 10 ms +- 10 us");
+  // A full-scale input on ADC4 (carrier 1's Ph_r): its code 1023 reaches sat_code through the
+  // channel's maximum (the slot handler's max_code), so carrier 1 is flagged saturated and
+  // carrier 0 is not.
+  avr_raise_irq(avr_io_getirq(g_avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + 4), 5000);
+  run(in, 16000 * 25);  // the frame under way when the input changed
+  g_msgs.clear();
+  run(in, 16000 * 40);
+  int sat_seen = 0;
+  int sat_right = 0;
+  for (const Msg& m : g_msgs) {
+    p::FrameMsg fm;
+    if (m.type != p::msg::kFrame ||
+        !p::parse_frame(m.payload.data(), static_cast<uint16_t>(m.payload.size()), &fm))
+      continue;
+    ++sat_seen;
+    if ((fm.carrier[1].flags & fw::kFlagSaturated) && !(fm.carrier[0].flags & fw::kFlagSaturated))
+      ++sat_right;
+  }
+  std::printf("live: full scale on ADC4: %d of %d frames flag carrier 1 (only) saturated\n",
+              sat_right, sat_seen);
+  check(sat_seen >= 3 && sat_right == sat_seen, "live: a full-scale input flags its carrier");
+
   // Configuration through EEPROM and a reset, then a corrupted EEPROM.
   p::SetModeMsg idle{p::kModeIdle, 0};
   send(p::encode_set_mode, idle);
