@@ -1049,10 +1049,14 @@ void set_section(std::ostringstream& o, const std::string& out_dir, const SetRes
   o << "<p>" << h(r.dir) << " on " << h(r.port) << "; firmware " << h(r.board.firmware_version)
     << " build " << h(r.board.build_id) << ", " << h(r.board.eeprom_status) << ".</p>\n";
 
-  const std::string log = id + "/frames.csv";
-  if (fs::exists(fs::path(out_dir) / log))
+  // The frame log where frame_log_path() puts it, or beside the report as <set>_<mode>.frames.csv.
+  for (const std::string& log :
+       {id + "/frames.csv", r.name + "_" + mode_str(r.mode) + ".frames.csv"}) {
+    if (!fs::exists(fs::path(out_dir) / log)) continue;
     o << "<p>Every block sent, frame by frame: <a href=\"" << h(log) << "\">" << h(log)
       << "</a>.</p>\n";
+    break;
+  }
   o << "<table class=\"checks\"><tr><th>check</th><th>result</th><th>figures</th></tr>\n";
   for (const auto& c : checks(r))
     o << "<tr class=\"" << status_str(c.status) << "\"><td>" << h(c.name) << "</td><td>"

@@ -73,8 +73,9 @@ class FrameLog {
   size_t lines_ = 0;
 };
 
-// Where a set's frame log goes: out_dir/<set>_<mode>/frames.csv (the folder is created). The
-// HTML report links it from the set's section when it is there.
+// Where a set's frame log goes: out_dir/<set>_<mode>/frames.csv, beside its plots (the folder is
+// created). The HTML report links a set's frame log from its section when it is there, or at
+// out_dir/<set>_<mode>.frames.csv.
 std::string frame_log_path(const std::string& out_dir, const hil::SetResult& r);
 
 // The header line's columns, in order.
