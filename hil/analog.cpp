@@ -253,6 +253,29 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
   board.schedule_at_trigger(kTimer1StartTrigger, sched.adc, sched.pins);
   if (!sched.heading_fixed) session.send_heading(sched.heading_turns[0]);
   board.set_adc_trace(true);
+  // Heading deadline of live frame n: its close (the slot-0 compare after it) minus 3 ms.
+  const bool hold = !sched.heading_fixed && options.hold_for_heading;
+  auto heading_deadline = [&](uint32_t n) {
+    return sched.lead_cycles + static_cast<uint64_t>(n + 1) * sched.frame_cycles -
+           sched.frame_cycles * 3u / 10u;
+  };
+  struct HoldGuard {
+    VBoard& b;
+    ~HoldGuard() { b.release_hold(); }
+  } hold_guard{board};
+  const uint64_t holds0 = board.hold_count();
+  // The hold sits at the deadline of frame hold_frame, whose heading is not sent yet (heading
+  // 0 goes before SET_MODE). advance(k): send the headings up to frame k, move the hold on.
+  uint32_t hold_frame = 1;
+  auto advance = [&](uint32_t up_to) {
+    while (hold_frame <= up_to && hold_frame < n_frames)
+      session.send_heading(sched.heading_turns[hold_frame++]);
+    if (hold_frame < n_frames)
+      board.hold_after_trigger(heading_deadline(hold_frame));
+    else
+      board.release_hold();
+  };
+  if (hold) board.hold_after_trigger(heading_deadline(1));
   const uint64_t cycle_at_start = board.cycles();
   session.set_mode(p::kModeLive, true);
 
@@ -263,12 +286,18 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
   const auto timeout = std::chrono::milliseconds(
       options.timeout_ms ? options.timeout_ms : static_cast<uint32_t>(30000 + 2000 * emulated_s));
   const auto deadline = clock::now() + timeout;
-  uint32_t frames_other = 0;
+  uint32_t frames_other = 0, holds_forced = 0;
   while (got.size() < n_frames && clock::now() < deadline &&
          !(options.should_stop && options.should_stop())) {
     auto m = session.receive(std::chrono::milliseconds(200));
     if (!m) {
       if (!board.running()) break;
+      // Held with no FRAME coming: the one that would move the hold on was lost. Send the
+      // next heading anyway (counted), so the run goes on.
+      if (hold && board.held()) {
+        ++holds_forced;
+        advance(hold_frame);
+      }
       continue;
     }
     if (m->type != p::msg::kFrame) continue;
@@ -279,11 +308,15 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
       continue;
     }
     got[f.frame_index] = {f, m->host_time_s};
-    if (!sched.heading_fixed && f.frame_index + 1 < n_frames)
+    if (hold)
+      advance(f.frame_index + 1);
+    else if (!sched.heading_fixed && f.frame_index + 1 < n_frames)
       session.send_heading(sched.heading_turns[f.frame_index + 1]);
     if (progress) progress(static_cast<uint32_t>(got.size()), n_frames);
   }
   session.set_mode(p::kModeIdle, false);
+  board.release_hold();
+  const uint64_t holds = board.hold_count() - holds0;
   board.set_adc_trace(false);
   const std::vector<AdcRead> trace = board.drain_adc_trace();
   const uint64_t trace_dropped = board.adc_trace_dropped() - dropped0;
@@ -514,12 +547,20 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
   if (sched.clamped_negative)
     r.notes.push_back("analog: " + std::to_string(sched.clamped_negative) +
                       " negative lock-in voltages injected as 0 mV");
-  r.notes.push_back(sched.heading_fixed
-                        ? "analog: heading fixed at " + std::to_string(sched.heading_turns[0]) +
-                              " turns/2^32 (constant over the frames)"
-                        : "analog: heading from HEADING messages; " +
-                              std::to_string(heading_as_set) + " of " + std::to_string(got.size()) +
-                              " frames used the set's heading");
+  r.notes.push_back(
+      sched.heading_fixed
+          ? "analog: heading fixed at " + std::to_string(sched.heading_turns[0]) +
+                " turns/2^32 (constant over the frames)"
+          : "analog: heading from HEADING messages (frame n+1's sent when FRAME n "
+            "arrived" +
+                std::string(hold ? "; the emulation waited for the host in " +
+                                       std::to_string(holds) + " chunks" +
+                                       (holds_forced ? ", " + std::to_string(holds_forced) +
+                                                           " holds released without their FRAME"
+                                                     : "")
+                                 : ", no hold") +
+                "); " + std::to_string(heading_as_set) + " of " + std::to_string(got.size()) +
+                " frames used the set's heading");
   if (frames_other)
     r.notes.push_back("analog: " + std::to_string(frames_other) +
                       " frames past the injected part (or repeated) ignored");

@@ -55,6 +55,11 @@ struct AnalogOptions {
   // Wall-clock limit for the frames to arrive after SET_MODE (0 = 30 s + 2 s per emulated s).
   uint32_t timeout_ms = 0;
   std::function<bool()> should_stop;  // polled while frames come in: true ends the run
+  // With HEADING messages (a set whose heading varies): hold the emulation 3 ms before each
+  // frame's close until the host has sent that frame's heading (VBoard::hold_after_trigger), so
+  // every frame gets the set's heading however slow the host is. Off: best effort (the host
+  // answers FRAME n with frame n+1's heading and the emulation runs on).
+  bool hold_for_heading = true;
 };
 
 // One scheduled conversion: set frame `frame` (live frame frame - first_frame), conversion

@@ -725,6 +725,18 @@ void VBoard::run() {
     s.feed();
     uint64_t end = avr->cycle + chunk;
     if (config_.max_cycles) end = std::min<uint64_t>(end, config_.max_cycles);
+    const int64_t hold = hold_offset_.load(), trig = trigger_cycle_.load();
+    if (hold >= 0 && trig >= 0) {
+      const uint64_t at = static_cast<uint64_t>(trig) + static_cast<uint64_t>(hold);
+      if (avr->cycle >= at) {
+        held_.store(true);
+        holds_.fetch_add(1);
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+        continue;  // serve the pty, wait for the hold to move
+      }
+      end = std::min(end, at);
+    }
+    held_.store(false);
     int state = avr->state;
     while (avr->cycle < end) {
       state = avr_run(avr);

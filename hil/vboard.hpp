@@ -26,7 +26,8 @@
 // * Trigger-relative schedules (schedule_at_trigger): ADC and pin events whose cycles count from
 //   the first write of a chosen I/O register with chosen bits set, e.g. Timer1's clock select
 //   (kTimer1StartTrigger): the analog mode's injection then sits on the firmware's own slot
-//   grid however late the host's SET_MODE reached the board.
+//   grid however late the host's SET_MODE reached the board; and a hold at a cycle after the
+//   trigger (hold_after_trigger), so host messages meet emulated deadlines.
 // * Speed: free-running (as fast as the host allows; the firmware's sleep is fast-forwarded to
 //   the next timer event) or throttled to real time (emulated time never runs ahead of the wall
 //   clock by more than 1 ms).
@@ -195,9 +196,21 @@ class VBoard {
     const int64_t c = trigger_cycle_.load();
     return c < 0 ? std::nullopt : std::optional<uint64_t>(static_cast<uint64_t>(c));
   }
+  // Holds the emulation at (the armed trigger's cycle + offset) until the hold is moved on or
+  // released; no effect before the trigger fired. The pty is still served while held: host
+  // bytes reach the UART FIFO (64 bytes) and the board's output the client. So a host message
+  // written before the hold is moved past a deadline reaches the firmware by that deadline in
+  // emulated time (at most one 1 ms chunk after the old hold), however slow the host is (the
+  // analog mode's HEADING messages).
+  void hold_after_trigger(uint64_t offset) { hold_offset_.store(static_cast<int64_t>(offset)); }
+  void release_hold() { hold_offset_.store(-1); }
+  bool held() const { return held_.load(); }
+  uint64_t hold_count() const { return holds_.load(); }  // chunks that waited at a hold
+
   const VBoardConfig& config() const { return config_; }
 
   void set_realtime(bool on) { realtime_.store(on); }
+  bool realtime() const { return realtime_.load(); }
   void set_reset_on_open(bool on) { reset_on_open_.store(on); }
   void reset();  // resets the AVR (the reset button) at the next instruction boundary
 
@@ -244,6 +257,9 @@ class VBoard {
   std::atomic<bool> trace_on_{false};
   std::atomic<uint64_t> trace_dropped_{0};
   std::atomic<int64_t> trigger_cycle_{-1};
+  std::atomic<int64_t> hold_offset_{-1};
+  std::atomic<bool> held_{false};
+  std::atomic<uint64_t> holds_{0};
   std::atomic<uint8_t> pin_regs_[11] = {};  // raw PINA..PINL (no I) at the last chunk boundary
   std::mutex trace_mu_;
   std::vector<AdcRead> trace_;

@@ -88,5 +88,25 @@ TEST(AnalogHil, GoldenCodesInjectedAsMillivoltsGiveTheGoldenFrames) {
   }
 }
 
+TEST(AnalogHil, RobotHeadingFromHostReachesEveryFrameThroughTheHold) {
+  // The robot set's heading changes every frame: HEADING messages, with the emulation held 3 ms
+  // before each frame's close until the host has sent that frame's heading.
+  AnalogOptions o;
+  o.frames = 100;
+  const SetResult r = run_on_vboard(HC_VECTOR_SETS "/robot", o);
+  for (const auto& n : r.notes) std::printf("%s\n", n.c_str());
+  ASSERT_TRUE(r.complete);
+  EXPECT_EQ(r.analog.codes_equal_simavr_model, 6000u);
+  EXPECT_EQ(r.frames_exact, 100u);
+  const Stimulus st = load_stimulus(HC_VECTOR_SETS "/robot");
+  const size_t col = st.golden.col("heading_turns");
+  ASSERT_EQ(r.records.size(), 100u);
+  for (const FrameRecord& rec : r.records) {
+    ASSERT_TRUE(rec.received);
+    EXPECT_EQ(rec.board.heading_turns, st.golden.at(rec.frame_index, col))
+        << "frame " << rec.frame_index;
+  }
+}
+
 }  // namespace
 }  // namespace hc::hil
