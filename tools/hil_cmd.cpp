@@ -81,7 +81,6 @@ int run_hil(const HilOpts& o) {
   std::vector<hil::Stimulus> stimuli;
   for (const std::string& dir : o.sets) stimuli.push_back(hil::load_stimulus(dir));
 
-  std::filesystem::create_directories(o.out);
   nlohmann::json info = {{"sets", o.sets},
                          {"mode", o.mode},
                          {"started", now_iso()},
@@ -137,6 +136,8 @@ int run_hil(const HilOpts& o) {
     faults = ft.get();
     link = std::move(ft);
   }
+  // The board is there (or its port opened): from here on the run leaves a record.
+  std::filesystem::create_directories(o.out);
   hil::Session session(*link, where);
   if (faults) session.set_reply_policy(std::chrono::milliseconds(300), 20);
 
@@ -144,7 +145,16 @@ int run_hil(const HilOpts& o) {
   std::signal(SIGTERM, on_stop_signal);
   const bool tty = isatty(STDERR_FILENO) != 0;
   if (!o.quiet) std::fprintf(stderr, "hil: handshake with %s ...\n", where.c_str());
-  const hil::BoardInfo bi = session.handshake(timing);
+  hil::BoardInfo bi;
+  try {
+    bi = session.handshake(timing);
+  } catch (const hil::SessionError& e) {
+    info["failure"] = e.what();
+    info["finished"] = now_iso();
+    write_summary(o.out, {}, info);
+    std::fprintf(stderr, "hypercube: error: %s\n", e.what());
+    return static_cast<int>(hil::Verdict::Link);
+  }
   if (!o.quiet)
     std::fprintf(stderr, "hil: firmware %s (build %s), protocol %u, %s; handshake %.2f s\n",
                  bi.firmware_version.c_str(), bi.build_id.c_str(), bi.hello.protocol_version,
