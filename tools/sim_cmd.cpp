@@ -5,6 +5,7 @@
 // the XY path), and with --vectors the run as a vector set (docs/robot.md).
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,10 @@
 #include <numbers>
 #include <sstream>
 
+#include "firmware/core/protocol.hpp"
+#include "hil/open_transport.hpp"
+#include "hil/session.hpp"
+#include "hil/vboard.hpp"
 #include "sim/frames.hpp"
 #include "sim/robot_loop.hpp"
 #include "sim/vector_set.hpp"
@@ -36,6 +41,8 @@ struct RobotOpts {
   double duration_s = 0;
   std::string vectors;
   std::string format = "png";
+  std::string board_elf;
+  std::string port;
   bool overwrite = false;
   bool quiet = false;
 };
@@ -173,6 +180,93 @@ std::string compare_set(const std::string& dir, const RobotRun& run) {
   return differ == 0 ? "" : std::to_string(differ) + " frames differ";
 }
 
+// (c) The firmware on a board in the loop: the virtual board (hil/vboard.hpp) running the ELF, or
+// a real Mega on a serial port, in HIL lockstep through hil::Session. Each frame's SAMPLES block
+// (the chain's 60 codes, the lock bits, the Eq. 19 heading) goes out, the board's FRAME closes
+// the loop. The host core computes the same frame beside it, so every frame is also checked bit
+// for bit against the simulation.
+struct BoardLink {
+  std::unique_ptr<hil::VBoard> vboard;
+  std::unique_ptr<hil::Transport> transport;
+  std::unique_ptr<hil::Session> session;
+  std::string name;
+  fw::PipelineConfig config{};
+  size_t frames = 0, mismatches = 0;
+  int64_t first_mismatch = -1;
+  std::chrono::milliseconds timeout{5000};
+};
+
+void open_board(BoardLink& b, const RobotOpts& o, const fw::PipelineConfig& cfg) {
+  hil::HandshakeTiming timing;
+  if (!o.board_elf.empty()) {
+    hil::VBoardConfig c;
+    c.elf = o.board_elf;
+    c.wait_for_client = true;
+    b.vboard = std::make_unique<hil::VBoard>(c);
+    b.vboard->start();
+    b.name = "virtual board " + b.vboard->pty_path();
+    b.transport = hil::open_transport(b.vboard->pty_path());
+    timing.boot_wait = std::chrono::milliseconds(0);  // nothing resets it on open
+  } else {
+    b.name = o.port;
+    b.transport = hil::open_transport(o.port);
+  }
+  b.session = std::make_unique<hil::Session>(*b.transport, b.name);
+  b.session->handshake(timing);
+  b.session->set_mode(proto::kModeIdle, true);
+  proto::DeviceConfig dc = proto::default_device_config();
+  dc.pipeline = cfg;
+  dc.heading_source = proto::kHeadingFromHost;
+  dc.boot_mode = proto::kModeIdle;
+  b.session->set_config(dc);
+  b.session->set_mode(proto::kModeHilLockstep, true);
+  b.config = cfg;
+}
+
+std::vector<int64_t> board_frame(BoardLink& b, int64_t k, const std::vector<ChainConversion>& conv,
+                                 const bool* locked, uint32_t heading) {
+  proto::SamplesMsg m{};
+  m.h.frame_index = static_cast<uint32_t>(k);
+  m.h.heading_turns = heading;
+  m.h.lock_bits = static_cast<uint8_t>((locked[0] ? 1 : 0) | (locked[1] ? 2 : 0));
+  if (conv.size() > proto::kMaxBlockCodes)
+    throw std::runtime_error("frame " + std::to_string(k) + " has " + std::to_string(conv.size()) +
+                             " conversions; a SAMPLES block holds " +
+                             std::to_string(proto::kMaxBlockCodes));
+  m.h.count = static_cast<uint8_t>(conv.size());
+  for (size_t i = 0; i < conv.size(); ++i) {
+    if (conv[i].channel != static_cast<int>(i % fw::kChannels))
+      throw std::runtime_error("frame " + std::to_string(k) + ": conversion " + std::to_string(i) +
+                               " is channel " + std::to_string(conv[i].channel) +
+                               "; the firmware's schedule expects channel i mod 6 (the sensor "
+                               "scenario's ADC schedule cannot be streamed to a board)");
+    m.codes[i] = conv[i].code;
+  }
+  const std::optional<proto::FrameMsg> f = b.session->exchange(m, b.timeout);
+  if (!f)
+    throw std::runtime_error(b.name + ": no FRAME for frame " + std::to_string(k) + " within " +
+                             std::to_string(b.timeout.count()) +
+                             " ms (link lost or board stopped)");
+  std::vector<int64_t> row = sim::frame_row(b.config, k, conv, locked, heading);  // host core
+  bool same = static_cast<uint32_t>(row[1]) == f->heading_turns;
+  for (int c = 0; c < fw::kCarriers; ++c) {
+    const proto::CarrierResult& r = f->carrier[c];
+    const int64_t got[5] = {r.flags, r.s_phi_q29, r.s_psi_q29, r.x_um, r.y_um};
+    const char* names[5] = {"flags", "s_phi_q29", "s_psi_q29", "x_um", "y_um"};
+    for (int i = 0; i < 5; ++i) {
+      int64_t& cell = row[sim::frames_col(c, names[i])];
+      same = same && cell == got[i];
+      cell = got[i];  // the loop runs on the board's numbers
+    }
+  }
+  ++b.frames;
+  if (!same) {
+    ++b.mismatches;
+    if (b.first_mismatch < 0) b.first_mismatch = k;
+  }
+  return row;
+}
+
 int run_sim_robot(const RobotOpts& o) {
   const char* who = "hypercube sim robot";
   std::vector<std::string> ov = o.overrides;
@@ -193,10 +287,10 @@ int run_sim_robot(const RobotOpts& o) {
     std::fprintf(stderr, "%s: %s\n", who, e.what());
     return 2;
   }
-  if (r.feedback == Feedback::Board) {
+  if (r.feedback == Feedback::Board && o.board_elf.empty() == o.port.empty()) {
     std::fprintf(stderr,
-                 "%s: run.feedback = \"board\" (closed-loop HIL) is not available in this build "
-                 "yet; use \"hypercube\" for the firmware core on the host\n",
+                 "%s: run.feedback = \"board\" needs exactly one board: --board FW.elf (the "
+                 "virtual board) or --port PORT (a Mega running the firmware)\n",
                  who);
     return 2;
   }
@@ -221,14 +315,60 @@ int run_sim_robot(const RobotOpts& o) {
     };
   }
   RobotRun run;
+  BoardLink board;
+  RobotRun sim_run;  // board feedback: the same loop on the host core, for comparison
   try {
+    if (r.feedback == Feedback::Board) {
+      const sim::FirmwareSetup fws = sim::firmware_setup(sensor);
+      try {
+        open_board(board, o, fws.config);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s: board: %s\n", who, e.what());
+        return 2;
+      }
+      ro.firmware = [&board](int64_t k, const std::vector<ChainConversion>& conv,
+                             const bool* locked, uint32_t heading) {
+        return board_frame(board, k, conv, locked, heading);
+      };
+    }
     run = run_robot(r, have_sensor ? &sensor : nullptr, ro);
+    if (r.feedback == Feedback::Board) {
+      board.session->set_mode(proto::kModeIdle, false);
+      if (board.vboard) board.vboard->stop();
+      RobotScenario rs = r;
+      rs.feedback = Feedback::HyperCube;
+      RunOptions so;
+      so.progress = ro.progress;
+      sim_run = run_robot(rs, &sensor, so);
+    }
   } catch (const sim::ScenarioError& e) {
     std::fprintf(stderr, "%s: %s\n", who, e.what());
     return 2;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "%s: %s: %s\n", who, o.scenario.c_str(), e.what());
     return 2;
+  }
+  nlohmann::json board_json;
+  if (r.feedback == Feedback::Board) {
+    // The true paths of the board's loop and the simulation's, frame by frame.
+    double max_diff = 0;
+    for (size_t k = 0; k < run.frames.size() && k < sim_run.frames.size(); ++k) {
+      const Vec3 d = run.frames[k].truth - sim_run.frames[k].truth;
+      max_diff = std::max(max_diff, std::hypot(d[0], d[1]));
+    }
+    board_json = {{"board", board.name},
+                  {"frames", board.frames},
+                  {"frames_differing_from_host_core", board.mismatches},
+                  {"first_differing_frame", board.first_mismatch},
+                  {"simulation_tracking_rms_mm", sim_run.summary.track_rms_m * 1e3},
+                  {"simulation_tracking_max_mm", sim_run.summary.track_max_m * 1e3},
+                  {"board_tracking_rms_mm", run.summary.track_rms_m * 1e3},
+                  {"board_tracking_max_mm", run.summary.track_max_m * 1e3},
+                  {"largest_path_difference_mm", max_diff * 1e3},
+                  {"link",
+                   {{"retries", board.session->counters().retries},
+                    {"rx_dropped", board.session->counters().rx_dropped()},
+                    {"board_seq_missing", board.session->counters().board_seq_missing}}}};
   }
 
   // Everything into a temporary folder, renamed into place at the end.
@@ -238,6 +378,7 @@ int run_sim_robot(const RobotOpts& o) {
   try {
     write_file_atomic(tmp + "/frames.csv", frames_csv(run));
     nlohmann::json j = summary_json(run);
+    if (!board_json.is_null()) j["board"] = board_json;
     write_file_atomic(tmp + "/summary.json", j.dump(1) + "\n");
     const std::string plot = tmp + "/robot." + o.format;
     const std::string script = plot_script(run);
@@ -253,6 +394,19 @@ int run_sim_robot(const RobotOpts& o) {
   if (fs::exists(o.out)) fs::remove_all(o.out);
   fs::rename(tmp, o.out);
   print_summary(run);
+  if (!board_json.is_null()) {
+    std::printf("  board %s: %zu frames in lockstep, %zu differ from the host core%s\n",
+                board.name.c_str(), board.frames, board.mismatches,
+                board.mismatches
+                    ? (" (first: frame " + std::to_string(board.first_mismatch) + ")").c_str()
+                    : " (bit-exact)");
+    std::printf(
+        "  tracking: board rms %.2f mm, max %.2f mm; simulation rms %.2f mm, max %.2f mm;"
+        " largest difference of the two true paths %.3f mm\n",
+        run.summary.track_rms_m * 1e3, run.summary.track_max_m * 1e3,
+        sim_run.summary.track_rms_m * 1e3, sim_run.summary.track_max_m * 1e3,
+        board_json["largest_path_difference_mm"].get<double>());
+  }
   std::printf("  wrote %s/{frames.csv,summary.json,robot.%s}\n", o.out.c_str(), o.format.c_str());
 
   if (!o.vectors.empty()) {
@@ -314,6 +468,11 @@ const CommandRegistrar reg(70, [](CLI::App& app) {
   c->add_option("--format", o->format, "Plot format")
       ->capture_default_str()
       ->check(CLI::IsMember({"png", "svg"}));
+  c->add_option("--board", o->board_elf,
+                "Board feedback on the virtual board running this firmware ELF "
+                "(build/<preset>/firmware/hypercube_fw.elf)")
+      ->check(CLI::ExistingFile);
+  c->add_option("--port", o->port, "Board feedback on a Mega running the firmware at this port");
   c->add_flag("--overwrite", o->overwrite, "Replace existing output folders");
   c->add_flag("--quiet", o->quiet, "No progress on stderr");
   return std::make_pair(sim, Runner([o, c] {
