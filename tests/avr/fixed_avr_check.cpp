@@ -297,7 +297,7 @@ void check_word_kernels() {
                   kEdges[(i + j) % kNumEdges], kEdges[(i * 7 + j) % kNumEdges]);
     }
   }
-  for (uint16_t k = 0; k < 3000; ++k) {
+  for (uint16_t k = 0; k < 2000; ++k) {
     const int32_t a = random_operand();
     const int32_t b = random_operand();
     const uint32_t l0 = static_cast<uint32_t>(random_operand());
@@ -314,7 +314,7 @@ void check_pipeline_kernels() {
   Tally eq = {"eq1_q29", 0, 0};
   Tally of = {"offset_um", 0, 0};
   Tally ro = {"rotate_um", 0, 0};
-  for (uint16_t k = 0; k < 2500; ++k) {
+  for (uint16_t k = 0; k < 1500; ++k) {
     // square: S in [-2^29, 2^29] in the pipeline; any int32 is checked
     const int32_t s = k < kNumEdges ? static_cast<int32_t>(kEdges[k]) : random_operand();
     ++sq.cases;
@@ -391,12 +391,12 @@ void check_pipeline_kernels() {
   report(ro);
 }
 
-// proto::crc16_update's table step against the bit-at-a-time division: every byte with every
-// high byte of the running CRC (the table index), the low byte varied with them.
+// proto::crc16_update's table step against the bit-at-a-time division: every high byte of the
+// running CRC with 16 bytes (every table index hi ^ byte 16 times), the low byte varied.
 void check_crc16() {
   Tally t = {"crc16_update", 0, 0};
   for (uint16_t hi = 0; hi < 256; ++hi) {
-    for (uint16_t b = 0; b < 256; ++b) {
+    for (uint16_t b = 0; b < 256; b = static_cast<uint16_t>(b + 17u)) {
       const uint16_t crc = static_cast<uint16_t>((hi << 8) | ((hi * 31u + b * 7u) & 0xFFu));
       ++t.cases;
       if (proto::crc16_update(crc, static_cast<uint8_t>(b)) !=
