@@ -121,6 +121,11 @@ std::vector<Check> timing_checks(const SetResult& r) {
   } else if (r.link.frames_received == 0 && t.cycles_max == 0) {
     c.status = Status::Skip;
     c.message = "no frame received";
+  } else if (t.cycles_max > t.cycles_budget) {
+    // Over the budget but passed: the harness did not judge the cycles in this run (they include
+    // the interrupts that hit each frame where frames overlap; see the notes).
+    c.status = Status::Skip;
+    c.message = "not judged in this run (see the notes): " + c.message;
   }
   out.push_back(c);
 
@@ -676,7 +681,8 @@ Cells cells(const SetResult& r) {
     c.period = t.frames_per_wall_s > 0 ? fmt("- (%.0f frames/s)", t.frames_per_wall_s) : "-";
     c.jitter = "-";
   }
-  c.cycles = fmt("%u/%u", t.cycles_max, t.cycles_budget);
+  c.cycles = fmt("%u/%u", t.cycles_max, t.cycles_budget) +
+             (t.cycles_ok && t.cycles_max > t.cycles_budget ? " (not judged)" : "");
   const auto& a = r.accuracy;
   if (a.available) {
     c.sigma = fmt("%.3f/%.3f", a.sigma_x_mm, a.sigma_y_mm);

@@ -407,6 +407,22 @@ TEST(HilReportTest, JunitEscapesMarkupInNamesAndMessages) {
   EXPECT_EQ(count(x, "<failure "), 2u);  // bit_exact and link
 }
 
+TEST(HilReportTest, CyclesOverTheBudgetThatTheHarnessDidNotJudgeAreSkippedNotPassed) {
+  SetResult s = realtime();
+  s.timing.cycles_max = 18231;  // cycles_ok stays true: the harness did not judge them
+  std::string x = hc::tools::junit_xml({s});
+  EXPECT_NE(x.find("<skipped message=\"not judged in this run (see the notes): max 18231 cycles"),
+            std::string::npos);
+  std::ostringstream o;
+  hc::tools::print_summary(o, {s});
+  EXPECT_NE(o.str().find("18231/16000 (not judged)"), std::string::npos);
+  s.timing.cycles_ok = false;
+  x = hc::tools::junit_xml({s});
+  EXPECT_NE(x.find("message=\"processing over the budget: max 18231 cycles per frame (mean "
+                   "15300.0), budget 16000\""),
+            std::string::npos);
+}
+
 TEST(HilReportTest, IncompleteSetOrUnexplainedVerdictIsNeverAPass) {
   SetResult s = passing();
   s.complete = false;
