@@ -422,20 +422,30 @@ Stats stats(const std::vector<double>& v) {
 }
 
 // "center count" lines of a histogram over the data's range; the bin width is written to *width.
+// Whole numbers over a range of at most 200 (the board's microsecond timestamps) get one bin each.
 std::string histogram_dat(const std::vector<double>& v, double* width) {
   double lo = *std::min_element(v.begin(), v.end());
   double hi = *std::max_element(v.begin(), v.end());
-  size_t bins = static_cast<size_t>(std::sqrt(static_cast<double>(v.size())));
-  bins = std::clamp<size_t>(bins, 10, 60);
-  if (!(hi > lo)) {
-    const double half = lo != 0 ? std::fabs(lo) * 1e-3 : 0.5;
-    lo -= half;
-    hi += half;
+  const bool whole = std::all_of(v.begin(), v.end(), [](double x) { return x == std::floor(x); }) &&
+                     hi - lo <= 200;
+  size_t bins = 0;
+  if (whole) {
+    lo -= 0.5;
+    hi += 0.5;
+    bins = static_cast<size_t>(hi - lo);
+  } else {
+    bins =
+        std::clamp<size_t>(static_cast<size_t>(std::sqrt(static_cast<double>(v.size()))), 10, 60);
+    if (!(hi > lo)) {
+      const double half = lo != 0 ? std::fabs(lo) * 1e-3 : 0.5;
+      lo -= half;
+      hi += half;
+    }
   }
   const double w = (hi - lo) / static_cast<double>(bins);
   std::vector<size_t> n(bins, 0);
   for (const double x : v) {
-    auto i = static_cast<size_t>((x - lo) / w);
+    const auto i = static_cast<size_t>((x - lo) / w);
     n[std::min(i, bins - 1)]++;
   }
   std::ostringstream o;
