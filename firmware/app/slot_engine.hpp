@@ -169,6 +169,19 @@ class SlotEngine {
     return begin_slot(t_us, 0xFFu, fifo);
   }
 
+  // begin_round() for a live round that is not the frame's last (ADC source, slot_ + 2 !=
+  // kSlotsPerFrame): no frame boundary and no FIFO block, so only the lock sample and the
+  // positions change (slots 6, 7 and the next round's slot 0, whose channel is 0).
+  void begin_round_in_frame(uint8_t lock_bits) {
+    cur_->lock_bits &= lock_bits;
+    pos_ = 1;
+    slot_ = static_cast<uint8_t>(slot_ + 3u);
+  }
+  // True when the next begin_round() may be begin_round_in_frame().
+  bool next_round_in_frame() const {
+    return source_ == kSourceAdc && static_cast<uint8_t>(slot_ + 2u) != kSlotsPerFrame;
+  }
+
   // Live mode: a conversion of the frame being filled (channel ch).
   void add_conversion(uint8_t ch, uint16_t code) { cur_->acc.add(ch, code); }
 

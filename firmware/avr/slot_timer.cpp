@@ -83,8 +83,10 @@ void configure_lock_pins(const proto::DeviceConfig& cfg) {
   }
 }
 volatile bool g_running = false;
-// GPIOR0 bit: the next slot interrupt takes the full handler (see TIMER1_COMPA_vect below).
+// GPIOR0 bits: the next slot interrupt is not a lean one; with kRoundSlotBit too, it is a live
+// round's end that does not close the frame (see TIMER1_COMPA_vect below).
 const uint8_t kFullSlotBit = 0;
+const uint8_t kRoundSlotBit = 1;
 
 const uint8_t kAdcsraBase = _BV(ADEN) | _BV(ADPS2) | _BV(ADPS1) | _BV(ADPS0);  // /128
 
@@ -131,7 +133,7 @@ void slot_timer_start(uint8_t source, const proto::DeviceConfig& cfg, BlockFifo*
   g_live = source == SlotEngine::kSourceAdc;
   g_engine.reset(source);
   g_pending_channel = kSlotIdle;
-  GPIOR0 |= _BV(kFullSlotBit);  // slot 0 takes the full handler
+  GPIOR0 = static_cast<uint8_t>((GPIOR0 | _BV(kFullSlotBit)) & ~_BV(kRoundSlotBit));  // full
   ADCSRA = kAdcsraBase | _BV(ADIF);
   TCCR1A = 0;
   TCNT1 = 0;
@@ -196,14 +198,17 @@ using namespace hc::fw::hw;
 // interrupt routine (avr-gcc's signal prologue) that saves only the registers it uses; one
 // handler with both paths would save the full path's 22 registers on every slot.
 extern "C" void __vector_hc_slot_full(void) __attribute__((signal, used, externally_visible));
+extern "C" void __vector_hc_slot_round(void) __attribute__((signal, used, externally_visible));
 extern "C" void __vector_hc_slot_inner(void) __attribute__((naked, used, externally_visible));
 
 ISR(TIMER1_COMPA_vect, ISR_NAKED) {
   __asm__ __volatile__(
-      "sbic %[io], %[bit]\n\t"
-      "jmp __vector_hc_slot_full\n\t"
-      "jmp __vector_hc_slot_inner" ::[io] "I"(_SFR_IO_ADDR(GPIOR0)),
-      [bit] "I"(kFullSlotBit));
+      "sbis %[io], %[full]\n\t"
+      "jmp __vector_hc_slot_inner\n\t"
+      "sbic %[io], %[round]\n\t"
+      "jmp __vector_hc_slot_round\n\t"
+      "jmp __vector_hc_slot_full" ::[io] "I"(_SFR_IO_ADDR(GPIOR0)),
+      [full] "I"(kFullSlotBit), [round] "I"(kRoundSlotBit));
 }
 
 // Live mode, slot 1..5 of a round: the steps the full handler takes for such a slot (ADC read,
@@ -308,11 +313,15 @@ void __vector_hc_slot_inner(void) {
       "sts %[eng]+%[oslot], r25\n\t"
       "cpi r24, %[nch]\n\t"
       "brlo 10f\n\t"
+      "cpi r25, %[lastgap]\n\t"  // the next interrupt closes the round: the frame too?
+      "breq 11f\n\t"
+      "sbi %[gpior], %[rbit]\n\t"  // no: the round handler
+      "11:\n\t"
+      "sbi %[gpior], %[bit]\n\t"  // not a lean slot
       "ldi r25, hi8(%[gap])\n\t"  // OCR1A = 3 slots - 1, high byte first
       "sts %[ocr1a]+1, r25\n\t"
       "ldi r25, lo8(%[gap])\n\t"
       "sts %[ocr1a], r25\n\t"
-      "sbi %[gpior], %[bit]\n\t"  // the next interrupt closes the round: full handler
       "10:\n\t"
       "pop r31\n\t"
       "pop r30\n\t"
@@ -336,15 +345,37 @@ void __vector_hc_slot_inner(void) {
       "rjmp 5b" ::[adcsra] "i"(_SFR_MEM_ADDR(ADCSRA)),
       [adsc] "n"(ADSC), [adcl] "i"(_SFR_MEM_ADDR(ADCL)), [adcsrb] "i"(_SFR_MEM_ADDR(ADCSRB)),
       [admux] "i"(_SFR_MEM_ADDR(ADMUX)), [ocr1a] "i"(_SFR_MEM_ADDR(OCR1AL)),
-      [gpior] "I"(_SFR_IO_ADDR(GPIOR0)), [bit] "I"(kFullSlotBit), [pend] "i"(&g_pending_channel),
-      [late] "i"(&g_late), [pins] "i"(g_adc_pin), [eng] "i"(&g_engine),
-      [oslot] "n"(SlotEngine::slot_offset()), [opos] "n"(SlotEngine::pos_offset()),
-      [ocur] "n"(SlotEngine::cur_offset()), [omax] "n"(offsetof(FrameAccumulator, max_code)),
+      [gpior] "I"(_SFR_IO_ADDR(GPIOR0)), [bit] "I"(kFullSlotBit), [rbit] "I"(kRoundSlotBit),
+      [lastgap] "n"(kSlotsPerFrame - 2u), [pend] "i"(&g_pending_channel), [late] "i"(&g_late),
+      [pins] "i"(g_adc_pin), [eng] "i"(&g_engine), [oslot] "n"(SlotEngine::slot_offset()),
+      [opos] "n"(SlotEngine::pos_offset()), [ocur] "n"(SlotEngine::cur_offset()),
+      [omax] "n"(offsetof(FrameAccumulator, max_code)),
       [ocount] "n"(offsetof(FrameAccumulator, count)), [idle] "n"(kSlotIdle),
       [posmask] "n"(kSlotsPerRound - 1), [nch] "n"(kChannels),
       [maxconv] "n"(kMaxConversionsPerChannel), [mux5] "n"(_BV(MUX5)),
       [nmux5] "n"(0xFF & ~_BV(MUX5)), [refs0] "n"(_BV(REFS0)),
       [start] "n"(kAdcsraBase | _BV(ADIF) | _BV(ADSC)), [gap] "i"(3u * kSlotCycles - 1u));
+}
+
+// Live mode, the interrupt after a round's idle gap when the round is not the frame's last (9
+// of every 10): the full handler's steps for it without the frame close (the FIFO and
+// micros_in_isr() are not reached), so it saves fewer registers.
+void __vector_hc_slot_round(void) {
+  OCR1A = kSlotCycles - 1u;
+  const uint8_t prev = g_pending_channel;
+  if (ADCSRA & _BV(ADSC)) {
+    g_late = static_cast<uint16_t>(g_late + 1u);  // still converting: drop it, start nothing
+    g_pending_channel = kSlotIdle;
+  } else {
+    uint16_t code = 0;
+    if (prev != kSlotIdle) code = ADC;
+    g_pending_channel = 0;  // slot 0 of the next round converts channel 0
+    select_input(g_adc_pin[0]);
+    ADCSRA = kAdcsraBase | _BV(ADIF) | _BV(ADSC);
+    if (prev != kSlotIdle) g_engine.add_conversion(prev, code);
+  }
+  g_engine.begin_round_in_frame(lock_inputs());
+  GPIOR0 = static_cast<uint8_t>(GPIOR0 & ~(_BV(kFullSlotBit) | _BV(kRoundSlotBit)));  // lean next
 }
 
 void __vector_hc_slot_full(void) {
@@ -383,8 +414,8 @@ void __vector_hc_slot_full(void) {
   }
   if (pos == kChannels - 1u) OCR1A = 3u * kSlotCycles - 1u;  // skip the idle slots' interrupts
   if (g_engine.next_slot_inner()) {
-    GPIOR0 &= static_cast<uint8_t>(~_BV(kFullSlotBit));
+    GPIOR0 = static_cast<uint8_t>(GPIOR0 & ~(_BV(kFullSlotBit) | _BV(kRoundSlotBit)));
   } else {
-    GPIOR0 |= _BV(kFullSlotBit);
+    GPIOR0 = static_cast<uint8_t>((GPIOR0 | _BV(kFullSlotBit)) & ~_BV(kRoundSlotBit));
   }
 }

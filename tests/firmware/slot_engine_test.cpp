@@ -127,9 +127,10 @@ TEST(SlotEngineTest, BlockFifoHoldsItsDepthAndRefusesMore) {
   EXPECT_NE(fifo.reserve(), nullptr);
 }
 
-// The slot interrupt's two shortcuts (firmware/avr/slot_timer.cpp): begin_inner_slot() for
-// live slots 1..5 and begin_round() after each round's idle gap must leave the engine exactly as
-// the begin_slot() calls they replace. Two engines run the same three frames, one slot call at a
+// The slot interrupt's shortcuts (firmware/avr/slot_timer.cpp): begin_inner_slot() for live
+// slots 1..5, begin_round() after each round's idle gap and begin_round_in_frame() for the
+// rounds that do not close a frame must leave the engine exactly as the begin_slot() calls they
+// replace. Two engines run the same three frames, one slot call at a
 // time or through the shortcuts the interrupt takes, with lock lines dropping at some samples;
 // every closed frame must be the same, field by field.
 void expect_same_frame(const fw::FrameInputs& a, const fw::FrameInputs& b) {
@@ -163,11 +164,19 @@ TEST(SlotEngineTest, InterruptShortcutsLeaveTheEngineAsTheSlotCallsTheyReplace) 
     if (pos == 6) {
       // after the idle gap: slots 6, 7 and the next round's slot 0 in one interrupt
       const uint8_t lock = interrupts % 3 == 0 ? 0x01 : 0x03;
+      // (begin_round_in_frame() when the round is not the frame's last, as the interrupt does)
+      const bool in_frame = fast.next_round_in_frame();
+      EXPECT_EQ(in_frame, ref.slot() != fw::kSlotsPerFrame - 2);
       ref.begin_slot(0, lock, nullptr);
       ref.begin_slot(0, 0xFF, nullptr);
       t += 2 * 125;
       ch = ref.begin_slot(t, 0xFF, nullptr);
-      EXPECT_EQ(fast.begin_round(t, lock, nullptr), ch);
+      if (in_frame) {
+        fast.begin_round_in_frame(lock);
+        EXPECT_EQ(ch, 0);
+      } else {
+        EXPECT_EQ(fast.begin_round(t, lock, nullptr), ch);
+      }
     } else if (pos == 0) {  // the very first slot
       EXPECT_FALSE(fast.next_slot_inner());
       ch = ref.begin_slot(t, 0xFF, nullptr);
