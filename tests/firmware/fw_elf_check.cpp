@@ -308,6 +308,7 @@ int main(int argc, char** argv) {
   uint32_t ts0 = 0;
   uint32_t ts1 = 0;
   uint32_t rt_max = 0;
+  uint32_t rt_rx_errors = 0;  // a byte lost to a late interrupt shows as a CRC or framing error
   while (rt_frames < 300 && wait_msg(in, 16000 * 100)) {
     const Msg& m = g_msgs.back();
     if (m.type == p::msg::kNak) ++naks;
@@ -319,17 +320,19 @@ int main(int argc, char** argv) {
     ts1 = fm.timestamp_us;
     if (fm.frame_flags & p::kFrameUnderrun) ++underruns;
     if (fm.cycles > rt_max) rt_max = fm.cycles;
+    rt_rx_errors = fm.rx_crc + fm.rx_framing;  // cumulative in the board
     ++rt_frames;
     if (next < 296) send(p::encode_samples, block(next++));
   }
   const double rt_period_ms = rt_frames > 1 ? (ts1 - ts0) / 1000.0 / (rt_frames - 1) : 0.0;
   std::printf(
-      "realtime: %d frames, %d underruns (the last 4 drain the FIFO), %d NAKs, period %.4f ms, max "
-      "processing %u cycles\n",
-      rt_frames, underruns, naks, rt_period_ms, rt_max);
+      "realtime: %d frames, %d underruns (the last 4 drain the FIFO), %d NAKs, %u receive errors, "
+      "period %.4f ms, max processing %u cycles\n",
+      rt_frames, underruns, naks, rt_rx_errors, rt_period_ms, rt_max);
   check(rt_frames == 300 && naks == 0 && underruns == 4 && rt_period_ms > 9.99 &&
             rt_period_ms < 10.01,
         "realtime: 296 blocks without underrun at a 10 ms period");
+  check(rt_rx_errors == 0, "realtime: no received byte lost (CRC and framing counters 0)");
 
   // Live: ADC0..5 at 1000..3500 mV.
   p::SetModeMsg lm{p::kModeLive, p::kSetModeReset};
