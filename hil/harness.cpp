@@ -145,7 +145,11 @@ void run_realtime(Session& s, const Stimulus& st, const HarnessOptions& o, SetRe
     s.send_samples(stream_block(st, next++));
     ++r.link.blocks_sent;
   };
-  while (next < std::min(o.prefill, total)) send_next();
+  const size_t fifo_blocks =
+      r.board.hello.fifo_capacity / std::max<size_t>(1, st.blocks[0].h.count);
+  const size_t prefill =
+      std::min({o.prefill, total, fifo_blocks > 2 ? fifo_blocks - 2 : size_t{1}});
+  while (next < prefill) send_next();
   const auto t_start = s.now_s();
   uint32_t last_index = 0;
   while (got < total) {

@@ -51,7 +51,11 @@ struct HarnessOptions {
   // 1: nothing reaches the board while it processes a block, so a FRAME's cycles are the
   // processing alone (what the budget is for); 2 keeps the link busier (fault injection).
   size_t lockstep_in_flight = 1;
-  size_t prefill = 4;  // realtime: blocks queued before the board's schedule starts
+  // realtime: blocks sent before the first FRAME. The board starts its schedule at 4 queued
+  // (firmware kRealtimePrefill); the rest is margin against host stalls: each block in the FIFO
+  // is 10 ms the host may fall behind without an underrun. Capped at the board's FIFO
+  // (HELLO_RESP fifo_capacity) less two blocks, so a block in transit never finds it full.
+  size_t prefill = 6;
   // Longest wait for a FRAME (lockstep: also the adaptive wait's upper bound).
   std::chrono::milliseconds frame_timeout{1000};
   // 1 ms of the 10 ms frame at 16 MHz (issue 5). Judged in lockstep with one block in flight,
