@@ -259,10 +259,13 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
     return sched.lead_cycles + static_cast<uint64_t>(n + 1) * sched.frame_cycles -
            sched.frame_cycles * 3u / 10u;
   };
-  struct HoldGuard {
+  struct BoardGuard {  // also when a SessionError ends the run: no hold left, trace off
     VBoard& b;
-    ~HoldGuard() { b.release_hold(); }
-  } hold_guard{board};
+    ~BoardGuard() {
+      b.release_hold();
+      b.set_adc_trace(false);
+    }
+  } board_guard{board};
   const uint64_t holds0 = board.hold_count();
   // The hold sits at the deadline of frame hold_frame, whose heading is not sent yet (heading
   // 0 goes before SET_MODE). advance(k): send the headings up to frame k, move the hold on.
