@@ -105,7 +105,7 @@ std::string plot_script(const RobotRun& run) {
   std::string title;
   for (char ch : r.name) title += ch == '_' ? std::string("\\_") : std::string(1, ch);
   s << "set multiplot layout 2,2 title '" << title << ": feedback from " << fb
-    << "' font ',12'\nset grid\nset key bottom right font ',9' opaque box\n";
+    << "' font ',12'\nset grid\nset key outside top center horizontal maxrows 1 font ',9'\n";
   auto series = [&](int col_ref, int col_truth, int col_hc, const char* ylabel) {
     s << "set xlabel 'time (s)'\nset ylabel '" << ylabel << "'\n";
     s << "plot $run u 1:" << col_ref
