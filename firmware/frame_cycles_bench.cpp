@@ -1,6 +1,6 @@
 // Frame-processing cycle benchmark for the ATmega2560 (run in simavr, docs/firmware.md):
 // fw::process_frame of two carriers on a set of frames chosen to take the slow paths (non-zero
-// sums, so both 64-bit divisions run; headings in every quadrant), timed with the Timer3 cycle
+// sums, so both ratio divisions run; headings in every quadrant), timed with the Timer3 cycle
 // counter with interrupts off, probe overhead subtracted. Also the cost of the other per-frame
 // work of the firmware (FRAME encoding). Prints one text line per case on UART0 and halts
 // (sleep with interrupts off, which ends a simavr run):

@@ -47,6 +47,12 @@
 //    rounded half up by 2^30, saturated to int32 um with kFlagOverflow.
 // No floating point, no libm, no division other than the unsigned 64-bit one of step 2, no
 // signed overflow, no dependence on the width of int.
+//
+// On the AVR (avr-g++ with the hardware multiplier) the kernels are the same integers computed
+// without avr-gcc's 64-bit library calls: products and sums in two uint32 words (dsp/fixed.hpp
+// fx::avr), rounding shifts and saturation on bytes, step 2's quotient by a long division in
+// assembly. The host compiles the *_generic twins; tests/avr/fixed_avr_check.cpp checks each AVR
+// kernel against its twin in simavr (docs/firmware_core.md).
 #ifndef HC_FIRMWARE_CORE_FRAME_PIPELINE_HPP
 #define HC_FIRMWARE_CORE_FRAME_PIPELINE_HPP
 
@@ -595,7 +601,7 @@ inline void process_carrier(const PipelineConfig& cfg, const FrameAccumulator& a
 // heading (Q0.32 turns).
 inline void process_frame(const PipelineConfig& cfg, const FrameAccumulator& acc,
                           const bool* locked, uint32_t heading_turns, FrameOutput& out) {
-  const HeadingTrig trig = heading_trig(heading_turns);  // once per frame: 2 x 4.1k AVR cycles
+  const HeadingTrig trig = heading_trig(heading_turns);  // once per frame: 2 x 1.5k AVR cycles
   for (uint8_t k = 0; k < kCarriers; ++k) {
     process_carrier(cfg, acc, k, locked[k], trig, out.carrier[k]);
   }
