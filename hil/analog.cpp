@@ -317,8 +317,8 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
       session.send_heading(sched.heading_turns[f.frame_index + 1]);
     if (progress) progress(static_cast<uint32_t>(got.size()), n_frames);
   }
+  board.release_hold();  // before SET_MODE idle: a held board could not answer it
   session.set_mode(p::kModeIdle, false);
-  board.release_hold();
   const uint64_t holds = board.hold_count() - holds0;
   board.set_adc_trace(false);
   const std::vector<AdcRead> trace = board.drain_adc_trace();
