@@ -5,6 +5,7 @@
 // for it, and every board frame must equal the host core on the traced codes.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <string>
 
 #include "hil/analog.hpp"
@@ -20,7 +21,8 @@ using namespace std::chrono_literals;
 
 // Boots the firmware in a fresh board, handshakes and runs `frames` frames of `set` from
 // `first`.
-SetResult run_on_vboard(const std::string& set, const AnalogOptions& options) {
+SetResult run_on_vboard(const std::string& set, const AnalogOptions& options,
+                        const std::function<void(Stimulus&)>& edit = {}) {
   VBoardConfig c;
   c.elf = HC_FIRMWARE_ELF;
   c.wait_for_client = true;
@@ -32,7 +34,8 @@ SetResult run_on_vboard(const std::string& set, const AnalogOptions& options) {
   timing.boot_wait = 0ms;  // nothing resets the board on open
   SetResult r;
   r.board = session.handshake(timing);
-  const Stimulus st = load_stimulus(set);
+  Stimulus st = load_stimulus(set);
+  if (edit) edit(st);
   run_analog(board, session, st, r, {}, options);
   board.stop();
   EXPECT_EQ(board.failure(), "");
@@ -105,6 +108,34 @@ TEST(AnalogHil, RobotHeadingFromHostReachesEveryFrameThroughTheHold) {
     ASSERT_TRUE(rec.received);
     EXPECT_EQ(rec.board.heading_turns, st.golden.at(rec.frame_index, col))
         << "frame " << rec.frame_index;
+  }
+}
+
+TEST(AnalogHil, RemappedAdcInputsAndLockPinReachTheFirmwaresLivePath) {
+  // Channel 0 on A9 and channel 5 on A15 (ADCSRB.MUX5: the board's own ADC8..15 path), carrier
+  // 0's lock line on pin 22 (PA0) active low, carrier 1 without one (counts as locked): the
+  // firmware's pin map and the board's agree, and the mux follows the configuration.
+  AnalogOptions o;
+  o.frames = 50;
+  const SetResult r = run_on_vboard(HC_VECTOR_SETS "/xy_table", o, [](Stimulus& st) {
+    st.config.adc_input[0] = 9;
+    st.config.adc_input[5] = 15;
+    st.config.lock_pin[0] = 22;
+    st.config.lock_pin[1] = proto::kLockPinNone;
+    st.config.lock_active_high = 0x00;
+  });
+  for (const auto& n : r.notes) std::printf("%s\n", n.c_str());
+  ASSERT_TRUE(r.complete);
+  EXPECT_EQ(r.analog.conversions, 3000u);
+  EXPECT_EQ(r.analog.codes_equal_simavr_model, 3000u);
+  EXPECT_EQ(r.frames_exact, 50u);
+  ASSERT_EQ(r.records.size(), 50u);
+  // Frame 0 unlocked (no lock before it), then carrier 0 locked; carrier 1 never flagged
+  // unlocked (no pin), though xy_table's second PLL never locks.
+  EXPECT_TRUE(r.records[0].board.carrier[0].flags & fw::kFlagUnlocked);
+  for (size_t i = 1; i < r.records.size(); ++i) {
+    EXPECT_FALSE(r.records[i].board.carrier[0].flags & fw::kFlagUnlocked) << "frame " << i;
+    EXPECT_FALSE(r.records[i].board.carrier[1].flags & fw::kFlagUnlocked) << "frame " << i;
   }
 }
 
