@@ -482,7 +482,8 @@ VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make
   if (!s.uart_in || !s.adc[0]) fail("libsimavr: the atmega2560 core lacks UART0 or ADC irqs");
   for (uint8_t pin = 2; pin < kMegaPins; ++pin) {
     const MegaPin mp = mega_pin(pin);
-    s.pin_irq[pin] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(mp.port), IOPORT_IRQ_PIN0 + mp.bit);
+    s.pin_irq[pin] = avr_io_getirq(avr, static_cast<uint32_t>(AVR_IOCTL_IOPORT_GETIRQ(mp.port)),
+                                   IOPORT_IRQ_PIN0 + mp.bit);
     if (!s.pin_irq[pin])
       fail(std::string("libsimavr: the atmega2560 core lacks I/O port ") + mp.port);
   }
