@@ -57,6 +57,27 @@ void configure(Session& s, const Stimulus& st) {
   s.set_config(st.config);
 }
 
+int64_t field_of(const p::FrameMsg& f, int carrier, int which);
+const char* const kCompared[] = {"flags", "s_phi_q29", "s_psi_q29", "x_um", "y_um"};
+
+// Compares a received FRAME with its golden frame; `diff` sees each differing field.
+bool compare_golden(const Stimulus& st, const FrameRecord& rec,
+                    const std::function<void(const std::string&, int64_t, int64_t)>& diff) {
+  const size_t g = rec.frame_index % st.blocks.size();
+  bool same = true;
+  const auto one = [&](const std::string& field, int64_t want, int64_t got) {
+    if (want == got) return;
+    same = false;
+    if (diff) diff(field, want, got);
+  };
+  one("heading_turns", st.golden.at(g, st.golden.col("heading_turns")), rec.board.heading_turns);
+  for (int k = 0; k < fw::kCarriers; ++k)
+    for (int w = 0; w < 5; ++w)
+      one("c" + std::to_string(k) + "_" + kCompared[w],
+          st.golden.at(g, sim::frames_col(k, kCompared[w])), field_of(rec.board, k, w));
+  return same;
+}
+
 // Lockstep: a window of blocks in flight; frames come back in order.
 void run_lockstep(Session& s, const Stimulus& st, const HarnessOptions& o, SetResult& r,
                   size_t total, RecordSink& sink) {
@@ -129,6 +150,7 @@ void run_lockstep(Session& s, const Stimulus& st, const HarnessOptions& o, SetRe
     rec.lost_reason.clear();
     rec.board = f;
     rec.host_arrival_s = m->host_time_s;
+    rec.exact = compare_golden(st, rec, nullptr);
     max_rtt = std::max(max_rtt, m->host_time_s - sent_at[idx]);
     if (next > kRecordLag) sink.upto(next - kRecordLag);
     if (o.progress && (finalised % 50 == 0)) o.progress(finalised, total);
@@ -188,6 +210,7 @@ void run_realtime(Session& s, const Stimulus& st, const HarnessOptions& o, SetRe
     rec.received = true;
     rec.board = f;
     rec.host_arrival_s = m->host_time_s;
+    rec.exact = compare_golden(st, rec, nullptr);
     last_index = idx;
     ++got;
     sink.upto(idx);
@@ -216,28 +239,14 @@ int64_t field_of(const p::FrameMsg& f, int carrier, int which) {
   }
 }
 
-const char* const kCompared[] = {"flags", "s_phi_q29", "s_psi_q29", "x_um", "y_um"};
-
 void check_bit_exact(SetResult& r, const Stimulus& st) {
-  const size_t n = st.blocks.size();
-  const size_t g_heading = st.golden.col("heading_turns");
   for (FrameRecord& rec : r.records) {
     if (!rec.received) continue;
     ++r.frames_compared;
-    const size_t g = rec.frame_index % n;
-    bool same = true;
-    const auto diff = [&](const std::string& field, int64_t want, int64_t got) {
-      if (want == got) return;
-      same = false;
+    rec.exact = compare_golden(st, rec, [&](const std::string& field, int64_t want, int64_t got) {
       if (r.divergences.size() < 20) r.divergences.push_back({rec.frame_index, field, want, got});
-    };
-    diff("heading_turns", st.golden.at(g, g_heading), rec.board.heading_turns);
-    for (int k = 0; k < fw::kCarriers; ++k)
-      for (int w = 0; w < 5; ++w)
-        diff("c" + std::to_string(k) + "_" + kCompared[w],
-             st.golden.at(g, sim::frames_col(k, kCompared[w])), field_of(rec.board, k, w));
-    rec.exact = same;
-    if (same)
+    });
+    if (rec.exact)
       ++r.frames_exact;
     else
       ++r.frames_mismatched;
@@ -265,11 +274,12 @@ Moments moments(const std::vector<double>& v) {
 
 void check_timing(SetResult& r, const Stimulus& st, const HarnessOptions& o) {
   const bool cycles_judged = r.mode == HilMode::Lockstep && o.lockstep_in_flight == 1;
+  TimingResult& t = r.timing;
+  t.cycles_judged = cycles_judged;
   if (!cycles_judged)
     r.notes.push_back(
         "timing: processing cycles include the interrupts that hit each frame "
         "(reported, not judged against the budget)");
-  TimingResult& t = r.timing;
   t.cycles_budget = o.cycles_budget;
   t.period_tolerance_pct = o.period_tolerance_pct;
   std::vector<double> board_dt, host_dt;
@@ -393,6 +403,7 @@ void check_link(SetResult& r, const HarnessOptions& o) {
   for (const FrameRecord& rec : r.records)
     if (rec.received) ++l.frames_received;
   l.frames_lost = l.blocks_sent - l.frames_received;
+  bool consistent = false;
   if (l.board_status) {
     const p::StatusMsg& s = *l.board_status;
     // Blocks the board never got, and frames it sent that never arrived (every FRAME it sent
@@ -406,10 +417,13 @@ void check_link(SetResult& r, const HarnessOptions& o) {
     const bool in_explained = lost_in == 0 || board_rx_errors > 0 || s.block_gaps > 0;
     const bool out_explained =
         lost_out == 0 || l.host.rx_dropped() > 0 || l.host.board_seq_missing >= lost_out;
-    if (lost_in + lost_out == l.frames_lost && in_explained && out_explained)
-      l.frames_lost_accounted = l.frames_lost;
-    else
-      l.frames_lost_accounted = std::min(l.frames_lost, lost_in + lost_out);
+    // Only the losses a counter saw count as accounted for, and never more than were lost.
+    const uint32_t explained = (in_explained ? lost_in : 0) + (out_explained ? lost_out : 0);
+    consistent = lost_in + lost_out == l.frames_lost;
+    l.frames_lost_accounted = std::min(l.frames_lost, explained);
+    if (!consistent)
+      r.notes.push_back("link: the board's counters give " + std::to_string(lost_in + lost_out) +
+                        " losses for " + std::to_string(l.frames_lost) + " frames lost");
     r.notes.push_back("link: " + std::to_string(lost_in) + " blocks not received by the board, " +
                       std::to_string(lost_out) + " board frames not received by the host");
   }
@@ -418,7 +432,7 @@ void check_link(SetResult& r, const HarnessOptions& o) {
   else if (!o.fault_injection)
     l.ok = l.frames_lost == 0 && l.naks_other == 0 && l.nak_fifo_full == 0;
   else
-    l.ok = l.board_status.has_value() && l.frames_lost_accounted == l.frames_lost &&
+    l.ok = l.board_status.has_value() && consistent && l.frames_lost_accounted == l.frames_lost &&
            l.frames_received > 0;
 }
 

@@ -5,8 +5,9 @@
 //   5 link      the link failed (handshake, disconnect) or frames were lost that the link
 //               accounting cannot explain, or (without fault injection) any frame was lost
 //   1 mismatch  a frame the board computed differs from its golden frame
-//   3 timing    real time: mean period off 10 ms by more than 0.1 %, a FIFO underrun, or a
-//               frame's processing cycles over the budget (any mode)
+//   3 timing    real time: mean period off 10 ms by more than 0.1 %, a FIFO underrun, or (lockstep
+//               with one block in flight, where a FRAME's cycles are the processing alone) a
+//               frame's processing cycles over the budget
 //   4 accuracy  position error over the set's budget
 //   0 pass
 //   2 is bad input (usage, a set that does not load, a missing ELF): no run.
@@ -59,6 +60,9 @@ struct TimingResult {
   uint32_t cycles_max = 0;
   double cycles_mean = 0;
   uint32_t cycles_budget = 16000;
+  // The cycles are judged against the budget only where they are the processing alone
+  // (lockstep, one block in flight); elsewhere they include interrupts and are reported.
+  bool cycles_judged = false;
   uint32_t underruns = 0;  // frames flagged kFrameUnderrun, and the board's counter
   uint32_t underrun_counter = 0;
   double wall_s = 0;             // run duration on the host clock

@@ -121,11 +121,11 @@ std::vector<Check> timing_checks(const SetResult& r) {
   } else if (r.link.frames_received == 0 && t.cycles_max == 0) {
     c.status = Status::Skip;
     c.message = "no frame received";
-  } else if (t.cycles_max > t.cycles_budget) {
-    // Over the budget but passed: the harness did not judge the cycles in this run (they include
-    // the interrupts that hit each frame where frames overlap; see the notes).
+  } else if (!t.cycles_judged) {
+    // Real time, analog, or two blocks in flight: the cycles include the interrupts that hit
+    // each frame's processing, so the harness reports them without judging them.
     c.status = Status::Skip;
-    c.message = "not judged in this run (see the notes): " + c.message;
+    c.message = "not judged in this run (they include interrupts; see the notes): " + c.message;
   }
   out.push_back(c);
 
@@ -691,8 +691,7 @@ Cells cells(const SetResult& r) {
     c.period = t.frames_per_wall_s > 0 ? fmt("- (%.0f frames/s)", t.frames_per_wall_s) : "-";
     c.jitter = "-";
   }
-  c.cycles = fmt("%u/%u", t.cycles_max, t.cycles_budget) +
-             (t.cycles_ok && t.cycles_max > t.cycles_budget ? " (not judged)" : "");
+  c.cycles = fmt("%u/%u", t.cycles_max, t.cycles_budget) + (t.cycles_judged ? "" : " (not judged)");
   const auto& a = r.accuracy;
   if (a.available) {
     c.sigma = fmt("%.3f/%.3f", a.sigma_x_mm, a.sigma_y_mm);
@@ -829,6 +828,7 @@ nlohmann::json set_result_json(const hil::SetResult& r) {
         {"frames_per_wall_s", t.frames_per_wall_s},
         {"period_ok", t.period_ok},
         {"cycles_ok", t.cycles_ok},
+        {"cycles_judged", t.cycles_judged},
         {"underrun_ok", t.underrun_ok}}},
       {"accuracy",
        {{"available", a.available},

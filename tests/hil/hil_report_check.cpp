@@ -121,6 +121,7 @@ SetResult passing() {
   s.frames_compared = s.frames_exact = 100;
   s.timing.cycles_max = 15600;
   s.timing.cycles_mean = 15300;
+  s.timing.cycles_judged = true;  // lockstep, one block in flight
   s.timing.wall_s = 2.5;
   s.timing.frames_per_wall_s = 40;
   fill_accuracy(s, 2.0);
@@ -154,6 +155,7 @@ SetResult realtime() {
   SetResult s = passing();
   s.name = "lighting_dark";
   s.mode = HilMode::Realtime;
+  s.timing.cycles_judged = false;  // they include the interrupts in real time
   s.records.clear();
   for (uint32_t i = 0; i < 100; ++i) s.records.push_back(frame(i, 12.0));
   auto& t = s.timing;
@@ -358,12 +360,13 @@ TEST(HilReportTest, JunitHasOneCasePerSetAndCheckWithFailuresAndSkips) {
   const std::string x = hc::tools::junit_xml(four_sets());
   EXPECT_EQ(xml_problem(x), "");
   // 4 sets x 8 checks; failures: robot's bit_exact, lighting_dark's period; skipped: periods and
-  // underruns in lockstep, accuracy without truth or budget, analog outside analog mode.
+  // underruns in lockstep, accuracy without truth or budget, analog outside analog mode, cycles in
+  // real time (not judged).
   EXPECT_EQ(count(x, "<testcase "), 32u);
   EXPECT_EQ(count(x, "<failure "), 2u);
-  EXPECT_EQ(count(x, "<skipped "), 13u);
+  EXPECT_EQ(count(x, "<skipped "), 14u);
   EXPECT_NE(
-      x.find("<testsuite name=\"hil\" tests=\"32\" failures=\"2\" errors=\"0\" skipped=\"13\""),
+      x.find("<testsuite name=\"hil\" tests=\"32\" failures=\"2\" errors=\"0\" skipped=\"14\""),
       std::string::npos);
   EXPECT_NE(x.find("name=\"hil.xy_table.lockstep.bit_exact\""), std::string::npos);
   EXPECT_NE(x.find("name=\"hil.lighting_dark.realtime.timing.period\""), std::string::npos);
@@ -388,7 +391,7 @@ TEST(HilReportTest, JunitHasOneCasePerSetAndCheckWithFailuresAndSkips) {
     char buf[128] = {};
     const size_t n = std::fread(buf, 1, sizeof buf - 1, p);
     EXPECT_EQ(::pclose(p), 0);
-    EXPECT_EQ(std::string(buf, n), "32 2 13\n");
+    EXPECT_EQ(std::string(buf, n), "32 2 14\n");
   }
   fs::remove_all(d);
 }
@@ -410,8 +413,10 @@ TEST(HilReportTest, JunitEscapesMarkupInNamesAndMessages) {
 TEST(HilReportTest, CyclesOverTheBudgetThatTheHarnessDidNotJudgeAreSkippedNotPassed) {
   SetResult s = realtime();
   s.timing.cycles_max = 18231;  // cycles_ok stays true: the harness did not judge them
+  s.timing.cycles_judged = false;
   std::string x = hc::tools::junit_xml({s});
-  EXPECT_NE(x.find("<skipped message=\"not judged in this run (see the notes): max 18231 cycles"),
+  EXPECT_NE(x.find("<skipped message=\"not judged in this run (they include interrupts; see the "
+                   "notes): max 18231 cycles"),
             std::string::npos);
   std::ostringstream o;
   hc::tools::print_summary(o, {s});
