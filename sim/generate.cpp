@@ -11,6 +11,7 @@
 #include "sim/frames.hpp"
 #include "sim/vector_set.hpp"
 #include "sim/world.hpp"
+#include "sim/xml_text.hpp"
 
 namespace hc::sim {
 
@@ -380,26 +381,7 @@ VerifyReport verify_vector_set(const std::string& dir, const Progress& progress)
 namespace {
 
 std::string xml_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        o += "&amp;";
-        break;
-      case '<':
-        o += "&lt;";
-        break;
-      case '>':
-        o += "&gt;";
-        break;
-      case '"':
-        o += "&quot;";
-        break;
-      default:
-        o += c;
-    }
-  }
-  return o;
+  return sim::xml_escape(s, true);  // every use here is an attribute value
 }
 
 }  // namespace

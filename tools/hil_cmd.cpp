@@ -98,7 +98,9 @@ int run_hil(const HilOpts& o) {
     hil::VBoard::set_simavr_log_level(1);
     hil::VBoardConfig c;
     c.elf = o.vboard_elf;
-    c.realtime = mode != hil::HilMode::Lockstep;  // lockstep runs as fast as the host can
+    // Real time only where the host must keep pace with the board's clock; lockstep and analog
+    // (injection and headings on the emulated clock) run as fast as the host can.
+    c.realtime = mode == hil::HilMode::Realtime;
     if (o.bootloader) {
       c.bootloader_hex = hil::default_bootloader_hex();
       if (c.bootloader_hex.empty())
@@ -200,6 +202,8 @@ int run_hil(const HilOpts& o) {
     hil::SetResult r;
     if (mode == hil::HilMode::Analog) {
       r = hil::run_analog(*board, session, st, ho);
+      r.board = bi;
+      r.port = where;
     } else {
       r = hil::run_set(session, bi, st, ho);
     }

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sim/xml_text.hpp"
 #include "tools/plot.hpp"
 
 namespace fs = std::filesystem;
@@ -258,44 +259,7 @@ std::string case_prefix(const SetResult& r) {
 // ---------------------------------------------------------------------------------------------
 // Escaping
 // ---------------------------------------------------------------------------------------------
-// XML 1.0 text and attribute values: the five entities, line breaks kept as character references
-// in attributes, other control characters (not allowed in XML 1.0) as '?'.
-std::string xml_escape(const std::string& s, bool attribute) {
-  std::string o;
-  o.reserve(s.size());
-  for (const char ch : s) {
-    const auto u = static_cast<unsigned char>(ch);
-    switch (ch) {
-      case '&':
-        o += "&amp;";
-        break;
-      case '<':
-        o += "&lt;";
-        break;
-      case '>':
-        o += "&gt;";
-        break;
-      case '"':
-        o += "&quot;";
-        break;
-      case '\'':
-        o += "&apos;";
-        break;
-      case '\n':
-        o += attribute ? "&#10;" : "\n";
-        break;
-      case '\r':
-        o += attribute ? "&#13;" : "\r";
-        break;
-      case '\t':
-        o += attribute ? "&#9;" : "\t";
-        break;
-      default:
-        o += (u < 0x20 || u == 0x7F) ? '?' : ch;
-    }
-  }
-  return o;
-}
+using sim::xml_escape;  // sim/xml_text.hpp
 
 std::string h(const std::string& s) {
   return xml_escape(s, true);
