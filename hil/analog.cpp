@@ -581,21 +581,15 @@ SetResult run_analog(VBoard& board, Session& session, const Stimulus& st, const 
         if (o.progress && (done % 10 == 0 || done == total)) o.progress(done, total);
       },
       ao);
-  // evaluate() recomputes timing, accuracy and the link from the records; the frame counts,
-  // divergences and a mismatch found here (frames or codes) are this mode's bit-exact check.
-  const uint32_t compared = r.frames_compared, exact = r.frames_exact,
-                 mismatched = r.frames_mismatched;
-  const std::vector<Divergence> div = r.divergences;
+  // evaluate() recomputes timing, accuracy and the link from the records and keeps this mode's
+  // bit-exact counts (frames against the host core on the traced codes); a code mismatch found
+  // here is a mismatch too.
   const Verdict inner = r.verdict;
   const auto status = r.link.board_status;
   r.link.blocks_sent = static_cast<uint32_t>(r.records.size());  // frames expected (no blocks)
   r.link.board_status.reset();  // its block counters do not apply: no SAMPLES in analog mode
   evaluate(r, st, o);
   r.link.board_status = status;
-  r.frames_compared = compared;
-  r.frames_exact = exact;
-  r.frames_mismatched = mismatched;
-  r.divergences = div;
   if (r.verdict != Verdict::Link && inner == Verdict::Mismatch) r.verdict = Verdict::Mismatch;
   if (o.on_record)
     for (const FrameRecord& rec : r.records) o.on_record(rec);

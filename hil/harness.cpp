@@ -439,9 +439,13 @@ void check_link(SetResult& r, const HarnessOptions& o) {
 }  // namespace
 
 void evaluate(SetResult& r, const Stimulus& st, const HarnessOptions& o) {
-  r.frames_compared = r.frames_exact = r.frames_mismatched = 0;
-  r.divergences.clear();
-  if (r.mode != HilMode::Analog) check_bit_exact(r, st);
+  // Analog mode's bit-exact check is its own (board frames against the host core on the traced
+  // codes, hil/analog.hpp): its counts are kept.
+  if (r.mode != HilMode::Analog) {
+    r.frames_compared = r.frames_exact = r.frames_mismatched = 0;
+    r.divergences.clear();
+    check_bit_exact(r, st);
+  }
   check_timing(r, st, o);
   check_accuracy(r, st);
   check_link(r, o);
