@@ -54,6 +54,22 @@ FirmwareSetup firmware_setup_from_json(const nlohmann::json& j, const std::strin
 // modulo 2^32 (one IEEE double product: identical on every platform).
 uint32_t heading_turns_from_urad(int64_t heading_urad);
 
+// The firmware's lock input for a frame (the c<k>_locked column): the PLL was locked over the
+// whole frame, i.e. at the end of the previous frame and at the end of this one. The frame in
+// which the PLL acquires lock was sampled while the lock-ins were still settling, so it is
+// flagged unlocked. Feed it each frame's pll.csv `locked` in frame order.
+struct FrameLock {
+  bool prev[kNumCarriers] = {false, false};
+  bool now[kNumCarriers] = {false, false};
+  const bool* update(const bool* locked_at_end) {
+    for (int c = 0; c < kNumCarriers; ++c) {
+      now[c] = prev[c] && locked_at_end[c];
+      prev[c] = locked_at_end[c];
+    }
+    return now;
+  }
+};
+
 // frames.csv's column names.
 const std::vector<std::string>& frames_columns();
 // Column index of carrier k's field, e.g. frames_col(1, "x_um").
@@ -69,8 +85,7 @@ std::vector<int64_t> frame_row(const fw::PipelineConfig& cfg, int64_t frame,
 // columns (heading_turns, c<k>_locked) of `frames`, with the configuration `cfg` (the set's own,
 // or another calibration). Throws vec::VectorSetError if adc.csv's frames do not match.
 std::vector<std::vector<int64_t>> recompute_frames(const fw::PipelineConfig& cfg,
-                                                   const vec::Table& adc,
-                                                   const vec::Table& frames);
+                                                   const vec::Table& adc, const vec::Table& frames);
 
 }  // namespace hc::sim
 

@@ -48,21 +48,6 @@ std::vector<int64_t> stimulus_row(uint64_t j, const SynthesisPoint& pt) {
           pt.ambient[2]};
 }
 
-// The firmware's lock input for a frame: the PLL was locked over the whole frame, i.e. at the
-// end of the previous frame and at the end of this one. The frame in which the PLL acquires lock
-// was sampled while the lock-ins were still settling, so it is flagged unlocked.
-struct FrameLock {
-  bool prev[kNumCarriers] = {false, false};
-  bool now[kNumCarriers] = {false, false};
-  const bool* update(const bool* locked_at_end) {
-    for (int c = 0; c < kNumCarriers; ++c) {
-      now[c] = prev[c] && locked_at_end[c];
-      prev[c] = locked_at_end[c];
-    }
-    return now;
-  }
-};
-
 // The rows one chain frame contributes to each golden stream (shared by gen and verify, so the
 // two can never disagree on a stream's layout).
 struct FrameRows {

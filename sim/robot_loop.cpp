@@ -17,29 +17,6 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;  // as sim/world.cpp: headings round-trip
 constexpr int kMsPerFrame = 10;
 
-// World::point's conversion (sim/world.cpp), so the loop's stimulus is the one a vector set of
-// the same path holds.
-int32_t to_pa(double amperes) {
-  const double v = amperes * 1e12;
-  if (!(v > 0)) return 0;
-  if (v >= static_cast<double>(kSynthesisMaxPointPa)) return kSynthesisMaxPointPa;
-  return static_cast<int32_t>(std::llround(v));
-}
-
-// The firmware's lock input (as generate's): locked over the whole frame, i.e. at the end of the
-// previous frame and of this one.
-struct FrameLock {
-  bool prev[kNumCarriers] = {false, false};
-  bool now[kNumCarriers] = {false, false};
-  const bool* update(const bool* at_end) {
-    for (int c = 0; c < kNumCarriers; ++c) {
-      now[c] = prev[c] && at_end[c];
-      prev[c] = at_end[c];
-    }
-    return now;
-  }
-};
-
 void add_stats(AxisStats& s, double e, double& sum, double& sum2) {
   ++s.n;
   sum += e;
@@ -214,9 +191,9 @@ RobotRun run_robot(const RobotScenario& r, const Scenario* sensor, const RunOpti
         const std::array<double, 3> i =
             led_photocurrents(pose, sensor->world.led[k], sensor->world.sensor);
         for (int pd = 0; pd < kNumPhotodiodes; ++pd)
-          pt.env[pd][k] = to_pa(i[static_cast<size_t>(pd)]);
+          pt.env[pd][k] = photocurrent_pa(i[static_cast<size_t>(pd)]);
       }
-      const int32_t amb = to_pa(sensor->world.ambient.dc_a);
+      const int32_t amb = photocurrent_pa(sensor->world.ambient.dc_a);
       for (int pd = 0; pd < kNumPhotodiodes; ++pd) pt.ambient[pd] = amb;
       return pt;
     };

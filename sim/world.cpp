@@ -67,13 +67,6 @@ void check_direction(const std::string& name, const Eigen::Vector3d& v) {
   if (!v.allFinite() || v.norm() < 1e-9) bad(name, "a finite non-zero direction", vec(v));
 }
 
-int32_t to_pa(double amperes) {
-  const double v = amperes * 1e12;
-  if (!(v > 0)) return 0;  // also NaN
-  if (v >= static_cast<double>(kSynthesisMaxPointPa)) return kSynthesisMaxPointPa;
-  return static_cast<int32_t>(std::llround(v));
-}
-
 int64_t to_micro(double v) {
   return static_cast<int64_t>(std::llround(v * 1e6));
 }
@@ -122,6 +115,13 @@ void validate_table(const std::vector<std::pair<double, double>>& t) {
 }
 
 }  // namespace
+
+int32_t photocurrent_pa(double amperes) {
+  const double v = amperes * 1e12;
+  if (!(v > 0)) return 0;  // also NaN
+  if (v >= static_cast<double>(kSynthesisMaxPointPa)) return kSynthesisMaxPointPa;
+  return static_cast<int32_t>(std::llround(v));
+}
 
 // ---------------------------------------------------------------------------------------------
 // Sensitivity
@@ -542,9 +542,10 @@ SynthesisPoint World::point(uint64_t j) const {
   const Pose pose = pose_at(static_cast<double>(j) / 1000.0);
   for (int k = 0; k < kNumCarriers; ++k) {
     const std::array<double, 3> i = led_photocurrents(pose, p_.led[k], p_.sensor);
-    for (int pd = 0; pd < kNumPhotodiodes; ++pd) pt.env[pd][k] = to_pa(i[static_cast<size_t>(pd)]);
+    for (int pd = 0; pd < kNumPhotodiodes; ++pd)
+      pt.env[pd][k] = photocurrent_pa(i[static_cast<size_t>(pd)]);
   }
-  const int32_t amb = to_pa(p_.ambient.dc_a);
+  const int32_t amb = photocurrent_pa(p_.ambient.dc_a);
   for (int pd = 0; pd < kNumPhotodiodes; ++pd) pt.ambient[pd] = amb;
   return pt;
 }

@@ -114,6 +114,10 @@ struct Truth {
   int64_t heading_urad, roll_urad, pitch_urad;
 };
 
+// A photocurrent in amperes as the synthesis's int32 picoamperes: rounded to nearest, 0 for
+// negative or NaN, saturated at kSynthesisMaxPointPa (what World::point gives every stream).
+int32_t photocurrent_pa(double amperes);
+
 class World {
  public:
   // Validates (std::invalid_argument naming the parameter: a negative distance, an LED behind
