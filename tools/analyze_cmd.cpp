@@ -173,15 +173,16 @@ std::vector<std::string> write_track(const std::string& dir, const std::string& 
     std::string name, script;
   };
   std::vector<Plot> plots;
-  plots.push_back({"xy_path", head +
-                                  "set size ratio -1\nset xlabel 'X (m)'\nset ylabel 'Y (m)'\n"
-                                  "set title '" +
-                                  label +
-                                  ": XY path, estimate and truth (Fig. 13D)'\n"
-                                  "plot " +
-                                  ser +
-                                  " u 4:5 w l lw 2 lc rgb 'red' t 'truth', '' u 2:3 w p pt 7 "
-                                  "ps 0.3 lc rgb 'blue' t 'estimate'"});
+  plots.push_back(
+      {"xy_path", head +
+                      "set size ratio -1\nset xlabel 'X (m)'\nset ylabel 'Y (m)'\n"
+                      "set title '" +
+                      label +
+                      ": XY path, estimate and truth (XY table: Fig. 6B; robot: Fig. 13D)'\n"
+                      "plot " +
+                      ser +
+                      " u 4:5 w l lw 2 lc rgb 'red' t 'truth', '' u 2:3 w p pt 7 "
+                      "ps 0.3 lc rgb 'blue' t 'estimate'"});
   plots.push_back({"x_t", head + "set xlabel 'time (s)'\nset ylabel 'X (m)'\nset title '" + label +
                               ": X against time (Fig. 13A)'\nplot " + ser +
                               " u 1:4 w l lw 2 lc rgb 'red' t 'truth', '' u 1:2 w l lc rgb "
