@@ -7,7 +7,8 @@ produce them (README, "Docs that stay true").
 import difflib, json, os, re, shutil, subprocess, sys, textwrap
 
 mode, repo, build, accuracy, scratch = sys.argv[1:]
-docs = ["README.md"] + sorted("docs/" + f for f in os.listdir(f"{repo}/docs") if f.endswith(".md"))
+# README last: its recipes quote runs that the docs' console blocks make (out/robot/...).
+docs = sorted("docs/" + f for f in os.listdir(f"{repo}/docs") if f.endswith(".md")) + ["README.md"]
 BEGIN = re.compile(r"^<!-- generated: ([a-z0-9_-]+)(?: \((.*)\))? -->$")
 END = "<!-- end generated -->"
 
@@ -84,7 +85,9 @@ def transcript(name, body):
     out = body[:fence[0] + 1]
     for (shown, _), text in zip(commands, parts):
         out += shown
-        out += [l.rstrip() for l in text.replace(work + "/", "").rstrip("\n").split("\n") if text]
+        # Paths print relative to the tree, wherever it is checked out.
+        text = text.replace(work + "/", "").replace(repo + "/", "")
+        out += [l.rstrip() for l in text.rstrip("\n").split("\n") if text]
     return out + body[fence[1]:]
 
 
@@ -426,7 +429,34 @@ def accuracy_budget():
     return [r.replace("|  |", "| |") for r in rows]
 
 
+def robot_sigma():
+    """docs/robot.md: HyperCube's σ in the closed-loop Fig. 13 run (the robot-fig13 block before
+    it writes the summary) beside the paper's and the open-loop scenario's."""
+    h = json.load(open(f"{work}/out/robot/fig13/summary.json"))["hypercube"]
+    t = accuracy_track("paper_robot")
+    rows = ["| | paper (Fig. 15) | closed-loop simulation | open-loop scenario (docs/accuracy.md) |",
+            "|---|---|---|---|"]
+    for axis, paper in (("x", 18.6), ("y", 13.7)):
+        rows.append(f"| σ{axis.upper()} | {paper:.1f} mm | {h[axis]['sigma_mm']:.1f} mm | "
+                    f"{t[axis]['sigma_mm']:.1f} mm |")
+    return rows
+
+
+def robot_readme():
+    """README: the closed-loop figures of docs/robot.md's runs (its console blocks write them)."""
+    r = {k: json.load(open(f"{work}/out/robot/{k}/summary.json")) for k in ("fig12", "fig13", "fig16")}
+    h = r["fig13"]["hypercube"]
+    return textwrap.wrap(
+        f"Motion capture tracks to {r['fig12']['tracking']['rms_mm']:.2f} mm rms. HyperCube on the "
+        f"11 kHz LED reconstructs with σX/σY = {h['x']['sigma_mm']:.1f}/{h['y']['sigma_mm']:.1f} mm "
+        f"(paper 18.6/13.7). With HyperCube in the loop the robot tracks to "
+        f"{r['fig16']['tracking']['rms_mm']:.1f} mm rms, in simulation and on the virtual board "
+        f"alike (bit-exact): `docs/robot.md`.", 100)
+
+
 RECIPES = {
+    "robot-sigma": robot_sigma,
+    "robot-readme": robot_readme,
     "firmware-budgets": firmware_budgets,
     "firmware-memory": firmware_memory,
     "firmware-budget-line": firmware_budget_line,
@@ -468,6 +498,8 @@ def regenerate(path):
                 out += transcript(name, body)
         except Failure as e:
             raise Failure(f"{path}:{start}: {e}")
+        except (OSError, KeyError, ValueError) as e:  # a missing or malformed output file
+            raise Failure(f"{path}:{start}: block '{name}': {type(e).__name__}: {e}")
         except subprocess.TimeoutExpired as e:
             raise Failure(f"{path}:{start}: block '{name}' timed out after {e.timeout} s")
     return "\n".join(out)
