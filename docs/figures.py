@@ -17,11 +17,14 @@ class Failure(Exception):
     pass
 
 
-def sh(cmd, stderr=False, timeout=120):
+def sh(cmd, stderr=False, timeout=120, check=True):
     """Runs a command of a recipe, returns its stdout (and stderr, after it, with stderr=True).
-    Its failure fails the regeneration: an error is never quoted as a figure."""
+    Its failure fails the regeneration (an error is never quoted as a figure) unless check=False:
+    then the lines a recipe looks for must still be there."""
     r = subprocess.run(cmd, cwd=repo, capture_output=True, text=True, timeout=timeout)
-    if r.returncode != 0:
+    if r.returncode != 0 and not check:
+        print(f"docs_figures.sh: note: {' '.join(cmd)} exited {r.returncode}", file=sys.stderr)
+    elif r.returncode != 0:
         raise Failure(f"{' '.join(cmd)} exited {r.returncode}: {r.stderr.strip()}")
     return r.stdout + (r.stderr if stderr else "")
 
@@ -59,6 +62,9 @@ def transcript(name, body):
             while i + 1 < len(lines) and lines[i + 1] != heredoc.group(1):
                 i += 1
                 shown.append(lines[i])
+            if i + 1 == len(lines):
+                raise Failure(f"{name}: the here-document of '{shown[0]}' has no line "
+                              f"'{heredoc.group(1)}'")
             i += 1
             shown.append(lines[i])
         commands.append((shown, "\n".join(shown)[2:]))
@@ -109,8 +115,10 @@ def firmware_runs():
                 f"{fw}/frame_cycles_bench.elf"], stderr=True)
     if not os.access(f"{build}/tests/fw_elf_check", os.X_OK):
         raise Failure(f"{build}/tests/fw_elf_check is not built (it needs libsimavr)")
+    # Its real-time part is paced by the host and can fail on a loaded machine; the figures
+    # quoted (lockstep, live, stack) are emulated cycles, and its own CTest judges it.
     check = sh(["timeout", "120", f"{build}/tests/fw_elf_check", f"{fw}/hypercube_fw.elf",
-                "avr-nm"], stderr=True)
+                "avr-nm"], stderr=True, check=False)
     return re.sub(r"\x1b\[[0-9;]*m", "", bench + check)
 
 

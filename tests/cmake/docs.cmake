@@ -17,3 +17,10 @@ add_test(NAME docs.XyPathPlotNamesFig6BForTheXyTableAndFig13DForTheRobot
          COMMAND sh -c "$<TARGET_FILE:hypercube> analyze ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table -o ${CMAKE_CURRENT_BINARY_DIR}/docs_xy_an >/dev/null 2>&1 && cat ${CMAKE_CURRENT_BINARY_DIR}/docs_xy_an/carrier0/xy_path.png.gp")
 set_tests_properties(docs.XyPathPlotNamesFig6BForTheXyTableAndFig13DForTheRobot PROPERTIES
                      LABELS docs PASS_REGULAR_EXPRESSION "XY table: Fig\\. 6B; robot: Fig\\. 13D")
+
+# The check itself: a stale quoted output fails with a diff, --write fixes it, a malformed block
+# or a command that is not found is an error, never a pass (tests/docs/docs_figures_check.sh).
+add_test(NAME docs.CheckFailsWithADiffOnAStaleOutputAndWriteFixesIt
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_figures_check.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(docs.CheckFailsWithADiffOnAStaleOutputAndWriteFixesIt PROPERTIES
+                     LABELS docs TIMEOUT 60)
