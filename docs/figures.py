@@ -21,7 +21,8 @@ def sh(cmd, stderr=False, timeout=120, check=True):
     """Runs a command of a recipe, returns its stdout (and stderr, after it, with stderr=True).
     Its failure fails the regeneration (an error is never quoted as a figure) unless check=False:
     then the lines a recipe looks for must still be there."""
-    r = subprocess.run(cmd, cwd=repo, capture_output=True, text=True, timeout=timeout)
+    r = subprocess.run(cmd, cwd=repo, capture_output=True, text=True, encoding="utf-8",
+                       errors="replace", timeout=timeout)
     if r.returncode != 0 and not check:
         print(f"docs_figures.sh: note: {' '.join(cmd)} exited {r.returncode}", file=sys.stderr)
     elif r.returncode != 0:
@@ -80,7 +81,8 @@ def transcript(name, body):
                    "printf '%d\\n' $__rc >&3"]
     rcs = f"{scratch}/rc"
     r = subprocess.run(["bash", "-c", "exec 3>" + rcs + "\n" + "\n".join(script)], cwd=work,
-                       capture_output=True, text=True, timeout=300)
+                       capture_output=True, text=True, encoding="utf-8", errors="replace",
+                       timeout=300)
     parts = re.split(r"\n\x1e\d+\n", "\n" + r.stdout)[1:]
     codes = open(rcs).read().split()
     if len(parts) != len(commands) or len(codes) != len(commands):
@@ -481,7 +483,7 @@ RECIPES = {
 
 
 def regenerate(path):
-    lines = open(path).read().split("\n")
+    lines = open(path, encoding="utf-8").read().split("\n")
     out, i = [], 0
     while i < len(lines):
         m = BEGIN.match(lines[i])
@@ -516,7 +518,7 @@ def regenerate(path):
 status = 0
 try:
     for doc in docs:
-        old = open(f"{repo}/{doc}").read()
+        old = open(f"{repo}/{doc}", encoding="utf-8").read()
         if "<!-- generated" not in old:
             continue
         new = regenerate(f"{repo}/{doc}")
@@ -524,7 +526,7 @@ try:
             continue
         if mode == "write":
             tmp = f"{repo}/{doc}.tmp"
-            open(tmp, "w").write(new)
+            open(tmp, "w", encoding="utf-8").write(new)
             os.replace(tmp, f"{repo}/{doc}")
             print(f"docs_figures.sh: rewrote {doc}")
         else:
