@@ -25,6 +25,51 @@ p::SamplesMsg stream_block(const Stimulus& st, size_t i) {
   return b;
 }
 
+RealtimeFeed::RealtimeFeed(size_t total, size_t target, double transit_s)
+    : total_(total), target_(target), transit_s_(transit_s) {
+  sent_at_.reserve(total);
+}
+
+void RealtimeFeed::sent(double t) {
+  if (sent_at_.size() < total_) sent_at_.push_back(t);
+}
+
+size_t RealtimeFeed::prefill() const {
+  return std::min(target_, total_);
+}
+
+size_t RealtimeFeed::in_flight(const Frame& f) {
+  if (!clock_known_) {
+    clock_known_ = true;
+    board_s_ = 1e-6 * f.board_us;
+    min_offset_s_ = f.host_s - board_s_;
+  } else {
+    board_s_ += 1e-6 * static_cast<uint32_t>(f.board_us - last_us_);  // wraps after 71 min
+  }
+  last_us_ = f.board_us;
+  min_offset_s_ = std::min(min_offset_s_, f.host_s - board_s_);
+  const double cut = board_s_ + min_offset_s_ - transit_s_;  // the close on the host's clock
+  // The FIFO holds the blocks after frame_index (none in an underrun frame); sent_at_ grows with
+  // the index, so the blocks sent after the cut are a tail of it.
+  const size_t n = sent_at_.size();
+  size_t first = static_cast<size_t>(std::upper_bound(sent_at_.begin(), sent_at_.end(), cut) -
+                                     sent_at_.begin());
+  if (!f.underrun) first = std::max<size_t>(first, size_t{f.frame_index} + f.fifo_blocks + 1);
+  return first < n ? n - first : 0;
+}
+
+RealtimeFeed::Decision RealtimeFeed::on_frame(const Frame& f) {
+  Decision d;
+  const size_t queued = f.underrun ? 0 : f.fifo_blocks;
+  const size_t coming = in_flight(f);
+  if (f.underrun) {
+    d.drained = next() == total_ && coming == 0;
+    d.starved = !d.drained;
+  }
+  if (queued + coming < target_) d.send = std::min(target_ - queued - coming, total_ - next());
+  return d;
+}
+
 namespace {
 
 bool parse_frame_msg(const Message& m, p::FrameMsg* f) {
@@ -158,30 +203,50 @@ void run_lockstep(Session& s, const Stimulus& st, const HarnessOptions& o, SetRe
   r.timing.wall_s = s.now_s() - t_start;
 }
 
-// Real time: prefill, then one block per FRAME; the board's clock paces the run.
+// Real time: prefill, then RealtimeFeed's blocks on every FRAME; the board's clock paces the run.
 void run_realtime(Session& s, const Stimulus& st, const HarnessOptions& o, SetResult& r,
                   size_t total, RecordSink& sink) {
   s.set_mode(p::kModeHilRealtime, true);
-  size_t next = 0, got = 0;
-  const auto send_next = [&] {
-    s.send_samples(stream_block(st, next++));
-    ++r.link.blocks_sent;
+  const size_t codes_per_block = std::max<size_t>(1, st.blocks[0].h.count);
+  const size_t fifo_blocks = r.board.hello.fifo_capacity / codes_per_block;
+  const size_t target =
+      std::max<size_t>(1, std::min(o.prefill, fifo_blocks > 2 ? fifo_blocks - 2 : size_t{1}));
+  RealtimeFeed feed(total, target, 3e-6 * st.frame_period_us);
+  const auto send = [&](size_t n) {
+    for (size_t k = 0; k < n; ++k) {
+      feed.sent(s.now_s());
+      s.send_samples(stream_block(st, feed.next() - 1));
+      ++r.link.blocks_sent;
+    }
   };
-  const size_t fifo_blocks =
-      r.board.hello.fifo_capacity / std::max<size_t>(1, st.blocks[0].h.count);
-  const size_t prefill =
-      std::min({o.prefill, total, fifo_blocks > 2 ? fifo_blocks - 2 : size_t{1}});
-  while (next < prefill) send_next();
+  send(feed.prefill());
   const auto t_start = s.now_s();
+  const double stall_s = 1e-3 * static_cast<double>(o.stall_timeout.count());
+  // The whole stream may take twice its length plus 10 s (a loaded host), never more.
+  const double deadline = t_start + 2e-6 * st.frame_period_us * static_cast<double>(total) + 10.0;
+  double last_progress = t_start;
+  size_t got = 0;
   uint32_t last_index = 0;
-  while (got < total) {
+  const auto fail = [&](const std::string& why) {
+    r.link.failure = "real time: " + why + " after " + std::to_string(got) + " of " +
+                     std::to_string(total) + " frames (" + std::to_string(feed.next()) +
+                     " blocks sent, " + std::to_string(r.timing.underruns) + " underruns)";
+  };
+  while (true) {
     check_stop(o);
+    const double now = s.now_s();
+    if (now - last_progress > stall_s) {
+      fail("no FRAME of a new block for " + std::to_string(o.stall_timeout.count()) + " ms");
+      break;
+    }
+    if (now > deadline) {
+      fail("the stream took longer than " + std::to_string(std::lround(deadline - t_start)) + " s");
+      break;
+    }
     const auto m = s.receive(o.frame_timeout);
     if (!m) {
       ++r.link.timeouts;
-      r.link.failure = "no FRAME for " + std::to_string(o.frame_timeout.count()) +
-                       " ms in real-time mode after " + std::to_string(got) + " of " +
-                       std::to_string(total) + " frames (board stopped?)";
+      fail("no FRAME for " + std::to_string(o.frame_timeout.count()) + " ms (board stopped?)");
       break;
     }
     p::FrameMsg f{};
@@ -196,11 +261,20 @@ void run_realtime(Session& s, const Stimulus& st, const HarnessOptions& o, SetRe
       continue;
     }
     if (!parse_frame_msg(*m, &f)) continue;
-    if (f.frame_flags & p::kFrameUnderrun) {
-      ++r.timing.underruns;  // the FIFO ran dry before the last block's frame
-      r.notes.push_back("FIFO underrun in the frame after block " + std::to_string(last_index));
-      continue;
+    const bool underrun = (f.frame_flags & p::kFrameUnderrun) != 0;
+    const RealtimeFeed::Decision d = feed.on_frame(
+        {f.frame_index, f.fifo_level / codes_per_block, underrun, f.timestamp_us, m->host_time_s});
+    if (d.drained) {  // every block sent had its chance: the FIFO ran dry at the end
+      ++r.link.frames_after_run;
+      break;
     }
+    if (d.starved) {
+      ++r.timing.underruns;  // the FIFO ran dry while blocks were to come
+      if (r.timing.underruns <= 20)
+        r.notes.push_back("FIFO underrun in the frame after block " + std::to_string(last_index));
+    }
+    send(d.send);
+    if (underrun) continue;
     const uint32_t idx = f.frame_index;
     if (idx >= total || r.records[idx].received) {
       r.notes.push_back("unexpected FRAME for block " + std::to_string(idx));
@@ -212,15 +286,18 @@ void run_realtime(Session& s, const Stimulus& st, const HarnessOptions& o, SetRe
     rec.host_arrival_s = m->host_time_s;
     rec.exact = compare_golden(st, rec, nullptr);
     last_index = idx;
+    last_progress = m->host_time_s;
     ++got;
     sink.upto(idx);
-    if (next < total) send_next();
     if (o.progress && got % 50 == 0) o.progress(got, total);
+    if (idx + 1 == total) break;  // the last block's FRAME: frames come in block order
   }
+  if (r.timing.underruns > 20)
+    r.notes.push_back(std::to_string(r.timing.underruns - 20) + " more FIFO underruns");
   r.timing.wall_s = s.now_s() - t_start;
   for (size_t i = 0; i < total; ++i)
     if (!r.records[i].received && r.records[i].lost_reason.empty())
-      r.records[i].lost_reason = i < next ? "no FRAME" : "not sent (run ended)";
+      r.records[i].lost_reason = i < feed.next() ? "no FRAME" : "not sent (run ended)";
 }
 
 int64_t field_of(const p::FrameMsg& f, int carrier, int which) {
@@ -406,12 +483,14 @@ void check_link(SetResult& r, const HarnessOptions& o) {
   bool consistent = false;
   if (l.board_status) {
     const p::StatusMsg& s = *l.board_status;
-    // Blocks the board never got, and frames it sent that never arrived (every FRAME it sent
-    // that was not received: realtime's drain frames are received too, so they cancel).
+    // Blocks the board never got, and block FRAMEs it sent that never arrived (its underrun
+    // FRAMEs carry no block: they are not frames of the stream, heard or not).
     const uint32_t lost_in =
         l.blocks_sent > s.blocks_received ? l.blocks_sent - s.blocks_received : 0;
-    const uint32_t frames_heard = l.frames_received + r.timing.underruns + l.frames_after_run;
-    const uint32_t lost_out = s.frames_sent > frames_heard ? s.frames_sent - frames_heard : 0;
+    const uint32_t block_frames_sent =
+        s.frames_sent > s.fifo_underruns ? s.frames_sent - s.fifo_underruns : 0;
+    const uint32_t lost_out =
+        block_frames_sent > l.frames_received ? block_frames_sent - l.frames_received : 0;
     const uint32_t board_rx_errors = s.rx_crc + s.rx_truncated + s.rx_malformed + s.rx_oversized +
                                      s.rx_unknown_type + s.rx_bad_length;
     const bool in_explained = lost_in == 0 || board_rx_errors > 0 || s.block_gaps > 0;
@@ -485,8 +564,22 @@ SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
     // drain frames that came meanwhile are counted, not lost.
     session.set_mode(p::kModeIdle, false);
     session.poll();
-    while (const auto m = session.receive(std::chrono::milliseconds(0)))
-      if (m->type == p::msg::kFrame) ++r.link.frames_after_run;
+    while (const auto m = session.receive(std::chrono::milliseconds(0))) {
+      p::FrameMsg f{};
+      if (!parse_frame_msg(*m, &f)) continue;
+      FrameRecord* late = f.frame_index < total && !(f.frame_flags & p::kFrameUnderrun)
+                              ? &r.records[f.frame_index]
+                              : nullptr;
+      if (late && !late->received) {  // a block's FRAME behind the drain's first: not lost
+        late->received = true;
+        late->lost_reason.clear();
+        late->board = f;
+        late->host_arrival_s = m->host_time_s;
+        late->exact = compare_golden(st, *late, nullptr);
+      } else {
+        ++r.link.frames_after_run;
+      }
+    }
     r.link.board_status = session.get_status();
   } catch (const Interrupted&) {
     r.link.failure = "interrupted (Ctrl-C): the run is incomplete";

@@ -83,3 +83,18 @@ if(HC_UART_ECHO_ELF)
                    -o ${HC_HIL_OUT}/err_silent)
   set_tests_properties(cli.hil.a_board_that_does_not_answer_is_a_link_failure PROPERTIES LABELS cli)
 endif()
+
+# The harness in real time on the project firmware over a lossy link (label hil, a few seconds):
+# tests/hil/harness_hil_check.cpp. Each run also has its own deadline inside.
+if(HC_BUILD_UNIT_TESTS)
+  add_executable(harness_hil_check ${CMAKE_CURRENT_SOURCE_DIR}/hil/harness_hil_check.cpp)
+  target_link_libraries(harness_hil_check PRIVATE hc_hil GTest::gtest GTest::gtest_main hc_warnings)
+  target_include_directories(harness_hil_check PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(harness_hil_check PRIVATE HC_FIRMWARE_ELF="${HC_FIRMWARE_ELF}"
+                                                       HC_VECTOR_SETS="${PROJECT_SOURCE_DIR}/vectors/sets")
+  if(TARGET firmware)
+    add_dependencies(harness_hil_check firmware)
+  endif()
+  gtest_discover_tests(harness_hil_check TEST_PREFIX hil. PROPERTIES LABELS hil TIMEOUT 60
+                       DISCOVERY_TIMEOUT 60)
+endif()

@@ -5,8 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <deque>
 #include <filesystem>
+#include <map>
 
+#include "dsp/prng.hpp"
 #include "hil/stimulus.hpp"
 
 namespace hc::hil {
@@ -169,6 +172,224 @@ TEST(HarnessTest, RepeatedStreamKeepsCountingFrameIndexOverTheSetsFrames) {
   const p::SamplesMsg b = stream_block(xy_table(), 445);
   EXPECT_EQ(b.h.frame_index, 445u);
   EXPECT_EQ(b.codes[0], xy_table().blocks[5].codes[0]);
+}
+
+// RealtimeFeed: what the host sends on each FRAME in real time.
+TEST(RealtimeFeedTest, PrefillIsTheTargetOrTheWholeShortRun) {
+  EXPECT_EQ(RealtimeFeed(500, 6, 0.03).prefill(), 6u);
+  EXPECT_EQ(RealtimeFeed(3, 6, 0.03).prefill(), 3u);
+}
+
+// Sends n blocks at time t.
+void send(RealtimeFeed& f, size_t n, double t) {
+  for (size_t i = 0; i < n; ++i) f.sent(t);
+}
+
+// A FRAME that closed at board time `closed` s (the board's clock starts 7.3 s before the
+// host's) and was read at `read` s.
+RealtimeFeed::Frame frame(uint32_t index, size_t queued, double closed, double read,
+                          bool underrun = false) {
+  return {index, queued, underrun, static_cast<uint32_t>(std::llround((closed + 7.3) * 1e6)), read};
+}
+
+TEST(RealtimeFeedTest, EachFrameOfASteadyStreamAsksForOneBlock) {
+  RealtimeFeed f(500, 6, 0.03);
+  send(f, 6, 0.0);
+  // Frame 0 closes with blocks 1..5 queued (its own block is consumed).
+  const auto d = f.on_frame(frame(0, 5, 0.1, 0.1015));
+  EXPECT_EQ(d.send, 1u);
+  EXPECT_FALSE(d.starved);
+  EXPECT_FALSE(d.drained);
+}
+
+TEST(RealtimeFeedTest, ALostFrameIsMadeUpAtTheNextOne) {
+  RealtimeFeed f(500, 6, 0.03);
+  send(f, 6, 0.0);
+  EXPECT_EQ(f.on_frame(frame(0, 5, 0.1, 0.1015)).send, 1u);
+  send(f, 1, 0.1015);
+  // Frame 1's FRAME is lost: nothing sent for it. Frame 2 closes with blocks 3..6 queued.
+  EXPECT_EQ(f.on_frame(frame(2, 4, 0.12, 0.1215)).send, 2u);
+}
+
+TEST(RealtimeFeedTest, ABlockSentJustBeforeTheFrameClosedIsOnItsWayNotSentAgain) {
+  RealtimeFeed f(500, 6, 0.03);
+  send(f, 6, 0.0);
+  EXPECT_EQ(f.on_frame(frame(0, 5, 0.1, 0.1015)).send, 1u);
+  send(f, 1, 0.1099);  // block 6, sent 0.1 ms before frame 1 closed: not in its FIFO level
+  EXPECT_EQ(f.in_flight(frame(1, 4, 0.11, 0.1115)), 1u);
+  EXPECT_EQ(f.on_frame(frame(1, 4, 0.11, 0.1115)).send, 1u);
+}
+
+TEST(RealtimeFeedTest, ABlockNotInTheFifoLongAfterItWasSentWasLostAndIsReplaced) {
+  RealtimeFeed f(500, 6, 0.03);
+  send(f, 7, 0.0);
+  // Frame 1 closes 0.2 s later with four queued: one of blocks 2..6 never arrived.
+  EXPECT_EQ(f.in_flight(frame(1, 4, 0.2, 0.2015)), 0u);
+  EXPECT_EQ(f.on_frame(frame(1, 4, 0.2, 0.2015)).send, 2u);
+}
+
+TEST(RealtimeFeedTest, AnUnderrunWhileBlocksAreToComeRefillsTheWholeFifo) {
+  RealtimeFeed f(500, 6, 0.03);
+  send(f, 6, 0.0);
+  const auto d = f.on_frame(frame(6, 0, 0.5, 0.5015, true));
+  EXPECT_TRUE(d.starved);
+  EXPECT_FALSE(d.drained);
+  EXPECT_EQ(d.send, 6u);
+  send(f, 6, 0.5015);
+  // The next underrun FRAME 10 ms later: the six are on their way, nothing more.
+  const auto e = f.on_frame(frame(7, 0, 0.51, 0.5115, true));
+  EXPECT_TRUE(e.starved);
+  EXPECT_EQ(e.send, 0u);
+}
+
+TEST(RealtimeFeedTest, AFrameReadLateAfterAHostStallIsJudgedByWhenItClosed) {
+  RealtimeFeed f(500, 6, 0.03);
+  send(f, 6, 0.0);
+  EXPECT_EQ(f.on_frame(frame(0, 5, 0.1, 0.1015)).send, 1u);
+  send(f, 1, 0.1015);
+  // The host stalls; underrun FRAMEs pile up. It reads the first 0.3 s late and refills...
+  EXPECT_EQ(f.on_frame(frame(7, 0, 0.2, 0.5, true)).send, 6u);
+  send(f, 6, 0.5);
+  // ...stalls again for 50 ms, and reads the next, which closed long before the refill was
+  // sent: the refill is not in its FIFO level, but it is not lost either.
+  EXPECT_EQ(f.on_frame(frame(8, 0, 0.21, 0.55, true)).send, 0u);
+}
+
+TEST(RealtimeFeedTest, TheFirstUnderrunAfterTheLastBlockHadTimeToArriveEndsTheStream) {
+  RealtimeFeed f(8, 6, 0.03);
+  send(f, 6, 0.0);
+  EXPECT_EQ(f.on_frame(frame(0, 5, 0.05, 0.0515)).send, 1u);
+  send(f, 1, 0.0515);
+  EXPECT_EQ(f.on_frame(frame(1, 5, 0.06, 0.0615)).send, 1u);
+  send(f, 1, 0.0615);
+  EXPECT_EQ(f.on_frame(frame(2, 5, 0.07, 0.0715)).send, 0u);          // nothing left to send
+  EXPECT_FALSE(f.on_frame(frame(8, 0, 0.08, 0.0815, true)).drained);  // block 7 may be coming
+  EXPECT_TRUE(f.on_frame(frame(8, 0, 0.2, 0.2015, true)).drained);
+}
+
+// The board and a lossy link as a discrete simulation in 0.1 ms steps: the board takes a block
+// from its FIFO at the start of every 10 ms frame (an underrun frame when it is empty) and sends
+// the FRAME with the FIFO level when the frame closes; a FRAME reaches the host 1.5 ms later, a
+// block the board 2 ms after it is sent. `lost(kind, n)` drops the n-th block ('b') or FRAME
+// ('f'); while `asleep(t)` the host reads nothing (a stall), and it handles one FRAME a step.
+struct FeedRun {
+  size_t frames_received = 0, underruns = 0, max_fifo = 0;
+  bool ended = false;
+  double end_s = 0;
+};
+FeedRun simulate_feed(size_t total, const std::function<bool(char, size_t)>& lost,
+                      const std::function<bool(double)>& asleep = {}) {
+  constexpr size_t kFifo = 8;
+  constexpr uint32_t kUnderrun = 0xFFFFFFFFu;
+  RealtimeFeed feed(total, 6, 0.03);
+  std::multimap<double, uint32_t> to_board;  // arrival time -> block index
+  struct Sent {
+    uint32_t index;
+    size_t queued;
+    double closed;
+  };
+  std::multimap<double, Sent> to_host;  // arrival time -> FRAME
+  std::deque<uint32_t> fifo;
+  size_t blocks = 0, frames = 0;
+  FeedRun run;
+  const auto host_send = [&](size_t n, double t) {
+    for (size_t k = 0; k < n; ++k) {
+      const auto idx = static_cast<uint32_t>(feed.next());
+      feed.sent(t);
+      if (!lost('b', blocks++)) to_board.emplace(t + 0.002, idx);
+    }
+  };
+  host_send(feed.prefill(), 0.0);
+  uint32_t current = kUnderrun;
+  bool started = false, open = false;
+  for (int tick = 0; tick < 200000 && !run.ended; ++tick) {
+    const double t = tick * 1e-4;
+    while (!to_board.empty() && to_board.begin()->first <= t) {
+      fifo.push_back(to_board.begin()->second);
+      to_board.erase(to_board.begin());
+      run.max_fifo = std::max(run.max_fifo, fifo.size());
+      EXPECT_LE(fifo.size(), kFifo) << "FIFO overflow at " << t << " s";
+    }
+    if (!started && fifo.size() >= 4) started = true;
+    if (started && tick % 100 == 0) {  // a frame boundary: close the last, open the next
+      if (open && !lost('f', frames++)) to_host.emplace(t + 0.0015, Sent{current, fifo.size(), t});
+      open = true;
+      current = kUnderrun;
+      if (!fifo.empty()) {
+        current = fifo.front();
+        fifo.pop_front();
+      }
+    }
+    if (to_host.empty() || to_host.begin()->first > t || (asleep && asleep(t))) continue;
+    const Sent m = to_host.begin()->second;
+    to_host.erase(to_host.begin());
+    const bool underrun = m.index == kUnderrun;
+    const auto d =
+        feed.on_frame({underrun ? 0 : m.index, m.queued, underrun,
+                       static_cast<uint32_t>(std::llround(m.closed * 1e6)) + 5000000u, t});
+    if (d.drained) {
+      run.ended = true;
+      run.end_s = t;
+      break;
+    }
+    if (d.starved) ++run.underruns;
+    host_send(d.send, t);
+    if (!underrun) {
+      ++run.frames_received;
+      if (m.index + 1 == total) {
+        run.ended = true;
+        run.end_s = t;
+      }
+    }
+  }
+  return run;
+}
+
+TEST(RealtimeFeedTest, ACleanLinkStreamsEveryFrameWithoutAnUnderrun) {
+  const FeedRun r = simulate_feed(300, [](char, size_t) { return false; });
+  EXPECT_TRUE(r.ended);
+  EXPECT_EQ(r.frames_received, 300u);
+  EXPECT_EQ(r.underruns, 0u);
+  EXPECT_EQ(r.max_fifo, 6u);
+}
+
+TEST(RealtimeFeedTest, RecoversAfterSixLostFrames) {
+  // FRAMEs 50..55 lost: the host hears nothing for 60 ms, the FIFO runs dry, the underrun FRAMEs
+  // refill it and the stream goes on to its end.
+  const FeedRun r =
+      simulate_feed(300, [](char k, size_t n) { return k == 'f' && n >= 50 && n < 56; });
+  EXPECT_TRUE(r.ended);
+  EXPECT_EQ(r.frames_received, 294u);
+  EXPECT_GT(r.underruns, 0u);
+  EXPECT_LT(r.end_s, 3.5);
+}
+
+TEST(RealtimeFeedTest, LosingOneMessageInTenKeepsTheFifoFedAndEnds) {
+  prng::Xoshiro256ss rng(7, 0);
+  const FeedRun r = simulate_feed(1000, [&](char, size_t) { return rng.next() % 10 == 0; });
+  EXPECT_TRUE(r.ended);
+  EXPECT_EQ(r.underruns, 0u);  // six blocks of margin: a run of losses that long is rare
+  EXPECT_GT(r.frames_received, 750u);
+  EXPECT_LT(r.end_s, 10.5);
+}
+
+TEST(RealtimeFeedTest, HostStallsUnderrunTheFifoButNeverOverflowIt) {
+  // 100 ms asleep, one FRAME handled, 50 ms asleep again: the FRAMEs read after the second
+  // stall closed before the refill was sent (simulate_feed fails on an overflow).
+  const FeedRun r = simulate_feed(
+      400, [](char, size_t) { return false; },
+      [](double t) { return (t >= 1.0 && t < 1.1) || (t >= 1.1001 && t < 1.15); });
+  EXPECT_TRUE(r.ended);
+  EXPECT_GT(r.underruns, 0u);
+  EXPECT_LE(r.max_fifo, 8u);
+  EXPECT_EQ(r.frames_received, 400u);
+}
+
+TEST(RealtimeFeedTest, AStreamWhoseLastBlocksAreLostEndsWhenTheFifoDrains) {
+  const FeedRun r = simulate_feed(100, [](char k, size_t n) { return k == 'b' && n >= 97; });
+  EXPECT_TRUE(r.ended);
+  EXPECT_EQ(r.frames_received, 97u);
+  EXPECT_EQ(r.underruns, 0u);
 }
 
 TEST(HarnessTest, ExitCodeIsTheWorstVerdictLinkFirst) {

@@ -1,0 +1,108 @@
+// The harness on the real firmware in the virtual board (CTest label hil, a few seconds each):
+// real time over a link that loses blocks and FRAMEs must keep the board's FIFO fed, end with
+// a verdict and account for every loss (hil/harness.hpp).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "hil/fault_transport.hpp"
+#include "hil/harness.hpp"
+#include "hil/pty_transport.hpp"
+#include "hil/session.hpp"
+#include "hil/stimulus.hpp"
+#include "hil/vboard.hpp"
+
+namespace hc::hil {
+namespace {
+
+using namespace std::chrono_literals;
+using clock_type = std::chrono::steady_clock;
+
+// The project firmware in a fresh board behind a FaultTransport (no faults unless configured),
+// handshaken, as `hypercube hil` sets it up.
+struct Bench {
+  explicit Bench(bool realtime, const FaultConfig& faults = {}) {
+    VBoardConfig c;
+    c.elf = HC_FIRMWARE_ELF;
+    c.wait_for_client = true;
+    c.realtime = realtime;
+    board = std::make_unique<VBoard>(c);
+    board->start();
+    auto ft =
+        std::make_unique<FaultTransport>(std::make_unique<PtyTransport>(board->pty_path()), faults);
+    link = ft.get();
+    transport = std::move(ft);
+    session = std::make_unique<Session>(*transport, "virtual board " + board->pty_path());
+    session->set_reply_policy(300ms, 20);
+    HandshakeTiming timing;
+    timing.boot_wait = 0ms;  // nothing resets the board on open
+    info = session->handshake(timing);
+  }
+  ~Bench() { board->stop(); }
+  // run_set with an internal deadline: a run that would hang ends as interrupted instead.
+  SetResult run(const Stimulus& st, HarnessOptions o, std::chrono::seconds limit = 40s) {
+    const auto end = clock_type::now() + limit;
+    o.should_stop = [end] { return clock_type::now() > end; };
+    const auto t0 = clock_type::now();
+    SetResult r = run_set(*session, info, st, o);
+    wall_s = std::chrono::duration<double>(clock_type::now() - t0).count();
+    return r;
+  }
+  std::unique_ptr<VBoard> board;
+  std::unique_ptr<Transport> transport;
+  FaultTransport* link = nullptr;
+  std::unique_ptr<Session> session;
+  BoardInfo info;
+  double wall_s = 0;
+};
+
+const Stimulus& lighting_dark() {
+  static const Stimulus s = load_stimulus(HC_VECTOR_SETS "/lighting_dark");
+  return s;
+}
+
+FaultConfig flips(double p, uint64_t seed) {
+  FaultConfig f;
+  f.seed = seed;
+  f.p_flip = p;
+  return f;
+}
+
+TEST(RealtimeHil, RecoversLostBlocksAndFramesAndAccountsForEveryLoss) {
+  // 0.1 % of the bytes flipped: about one block in eleven and one FRAME in fourteen is lost, far
+  // more than the six blocks of prefill over 2 s.
+  Bench b(true, flips(0.001, 1));
+  HarnessOptions o;
+  o.mode = HilMode::Realtime;
+  o.seconds = 2;
+  o.fault_injection = true;
+  const SetResult r = b.run(lighting_dark(), o);
+  for (const auto& n : r.notes) std::printf("%s\n", n.c_str());
+  ASSERT_TRUE(r.complete) << r.link.failure;
+  EXPECT_LT(b.wall_s, 10.0);
+  EXPECT_EQ(r.link.blocks_sent, 200u);
+  EXPECT_GT(r.link.frames_lost, 6u);  // more than the prefill: the old feed would have hung
+  EXPECT_EQ(r.link.frames_lost_accounted, r.link.frames_lost);
+  EXPECT_EQ(r.frames_exact, r.link.frames_received);
+  EXPECT_EQ(r.timing.underruns, 0u);
+  EXPECT_EQ(r.verdict, Verdict::Pass);
+}
+
+TEST(RealtimeHil, ACleanLinkStreamsEveryBlockWithoutAnUnderrun) {
+  Bench b(true);
+  HarnessOptions o;
+  o.mode = HilMode::Realtime;
+  o.seconds = 1;
+  const SetResult r = b.run(lighting_dark(), o);
+  ASSERT_TRUE(r.complete) << r.link.failure;
+  EXPECT_EQ(r.link.frames_received, 100u);
+  EXPECT_EQ(r.frames_exact, 100u);
+  EXPECT_EQ(r.timing.underruns, 0u);
+  EXPECT_EQ(r.link.nak_fifo_full, 0u);
+  EXPECT_EQ(r.verdict, Verdict::Pass);
+}
+
+}  // namespace
+}  // namespace hc::hil
