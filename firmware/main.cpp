@@ -32,6 +32,15 @@ uint16_t hal_tx_drops() {
   return hw::uart0_counters().tx_dropped;
 }
 
+uint16_t hal_rx_overruns() {
+  const hw::UartCounters c = hw::uart0_counters();
+  return static_cast<uint16_t>(c.rx_overflow + c.rx_hw_overrun);
+}
+
+// The lockstep window (proto::lockstep_window) is derived from these ring sizes.
+static_assert(hw::kUartRxSize == hc::proto::kBoardRxRing, "receive ring size");
+static_assert(hw::kUartTxSize == hc::proto::kBoardTxRing, "transmit ring size");
+
 // Bytes handled per main-loop pass before a waiting frame is served: a full receive ring (256)
 // takes ~0.5 ms to parse, well inside a frame period.
 const uint16_t kBytesPerPass = 64;
@@ -53,6 +62,7 @@ int main() {
   hal.schedule_stop = hw::slot_timer_stop;
   hal.take_frame = hal_take_frame;
   hal.tx_drops = hal_tx_drops;
+  hal.rx_overruns = hal_rx_overruns;
   hal.probe_overhead = hw::cycles_probe_overhead();
   hal.reset_flags = hw::reset_cause();
 

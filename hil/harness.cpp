@@ -317,8 +317,10 @@ int64_t field_of(const p::FrameMsg& f, int carrier, int which) {
 }
 
 void check_bit_exact(SetResult& r, const Stimulus& st) {
+  size_t heading_ignored = 0;
   for (FrameRecord& rec : r.records) {
     if (!rec.received) continue;
+    if (rec.board.frame_flags & p::kFrameHeadingIgnored) ++heading_ignored;
     ++r.frames_compared;
     rec.exact = compare_golden(st, rec, [&](const std::string& field, int64_t want, int64_t got) {
       if (r.divergences.size() < 20) r.divergences.push_back({rec.frame_index, field, want, got});
@@ -328,6 +330,10 @@ void check_bit_exact(SetResult& r, const Stimulus& st) {
     else
       ++r.frames_mismatched;
   }
+  if (heading_ignored > 0)
+    r.notes.push_back(std::to_string(heading_ignored) +
+                      " frames used the board's fixed heading, not the one their block carried "
+                      "(FRAME flag 0x20: the board's heading_source is 0, docs/protocol.md §5)");
 }
 
 struct Moments {

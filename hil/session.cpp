@@ -58,6 +58,11 @@ std::string nak_text(const p::NakMsg& nak) {
       return "the EEPROM write did not verify";
     case p::kNakBadBlock:
       return "SAMPLES count " + std::to_string(nak.detail) + " differs from the board's schedule";
+    case p::kNakRxOverrun:
+      return "the board's receive ring overflowed (" + std::to_string(nak.detail) +
+             (nak.detail == 255 ? "+" : "") +
+             " bytes lost): the host sent faster than the board reads (in lockstep: more "
+             "blocks in flight than the lockstep window, docs/protocol.md §6)";
     default:
       return "reason " + std::to_string(nak.reason);
   }

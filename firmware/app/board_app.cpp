@@ -23,7 +23,12 @@ BoardApp::BoardApp(const Hal& hal, ConfigStore* store)
       max_cycles_(0),
       fifo_underruns_(0),
       fifo_overflows_(0),
-      rx_rejected_seen_(0) {}
+      rx_rejected_seen_(0),
+      rx_overruns_seen_(0),
+      rx_overruns_(0),
+      rx_overrun_pending_(false),
+      heading_ignored_pending_(false),
+      heading_ignored_(0) {}
 
 void BoardApp::begin() {
   eeprom_status_ = store_->load(&cfg_);
@@ -40,6 +45,33 @@ void BoardApp::reset_counters() {
   max_cycles_ = 0;
   fifo_underruns_ = 0;
   fifo_overflows_ = 0;
+  rx_overruns_ = 0;
+  rx_overrun_pending_ = false;
+  heading_ignored_pending_ = false;
+  heading_ignored_ = 0;
+}
+
+// Bytes the receive ring lost cannot be NAKed by type and seq (their frame is damaged): one NAK
+// kNakRxOverrun per look that finds new losses, a FRAME flag, and the STATUS counter.
+void BoardApp::check_rx_overruns() {
+  const uint16_t now = hal_.rx_overruns();
+  const uint16_t lost = static_cast<uint16_t>(now - rx_overruns_seen_);
+  if (lost == 0) return;
+  rx_overruns_seen_ = now;
+  const uint32_t sum = rx_overruns_ + lost;
+  rx_overruns_ = sum < rx_overruns_ ? UINT32_C(0xFFFFFFFF) : sum;
+  rx_overrun_pending_ = true;
+  send_nak(0, 0, proto::kNakRxOverrun, static_cast<uint8_t>(lost > 255u ? 255u : lost));
+}
+
+uint32_t BoardApp::frame_heading(uint32_t host, bool from_block, uint8_t* flags) {
+  if (cfg_.heading_source == proto::kHeadingFromHost) return host;
+  if ((from_block && host != cfg_.heading_fixed_turns) || heading_ignored_pending_) {
+    heading_ignored_pending_ = false;
+    *flags |= proto::kFrameHeadingIgnored;
+    proto::sat_inc(&heading_ignored_);
+  }
+  return cfg_.heading_fixed_turns;
 }
 
 void BoardApp::on_byte(uint8_t b) {
@@ -132,6 +164,8 @@ void BoardApp::send_status() {
   s.fifo_underruns = fifo_underruns_;
   s.fifo_overflows = fifo_overflows_;
   s.tx_drops = hal_.tx_drops();
+  s.rx_overruns = rx_overruns_;
+  s.heading_ignored = heading_ignored_;
   emit(proto::encode_status(s, tx_seq_, tx_, sizeof tx_));
 }
 
@@ -209,7 +243,11 @@ void BoardApp::handle() {
       break;
     case proto::msg::kHeading: {
       proto::HeadingMsg h;
-      if (proto::parse_heading(p, n, &h)) heading_host_ = h.heading_turns;
+      if (!proto::parse_heading(p, n, &h)) break;
+      heading_host_ = h.heading_turns;
+      if (cfg_.heading_source == proto::kHeadingFixed &&
+          h.heading_turns != cfg_.heading_fixed_turns)
+        heading_ignored_pending_ = true;
       break;
     }
     case proto::msg::kGetStatus:
@@ -253,9 +291,9 @@ void BoardApp::on_samples() {
     in.frame_index = h.frame_index;
     in.gap_before = gap;
     in.t_us = hal_.micros();
-    const uint32_t heading =
-        cfg_.heading_source == proto::kHeadingFromHost ? h.heading_turns : cfg_.heading_fixed_turns;
-    send_frame(in, heading, 0);
+    uint8_t flags = 0;
+    const uint32_t heading = frame_heading(h.heading_turns, true, &flags);
+    send_frame(in, heading, flags);
     return;
   }
   SampleBlock* b = fifo_.reserve();
@@ -278,6 +316,7 @@ void BoardApp::on_samples() {
 }
 
 void BoardApp::poll() {
+  check_rx_overruns();
   if (waiting_prefill_ && fifo_.level() > 0 &&
       hal_.micros() - last_block_us_ >= kRealtimePrefillTimeoutUs) {
     waiting_prefill_ = false;
@@ -290,16 +329,14 @@ void BoardApp::poll() {
     flags |= proto::kFrameUnderrun;
     proto::sat_inc(&fifo_underruns_);
   }
-  uint32_t heading = cfg_.heading_fixed_turns;
-  if (cfg_.heading_source == proto::kHeadingFromHost) {
-    heading = mode_ == proto::kModeHilRealtime && !(in.input_flags & kInputUnderrun)
-                  ? in.heading_turns
-                  : heading_host_;
-  }
+  const bool from_block = mode_ == proto::kModeHilRealtime && !(in.input_flags & kInputUnderrun);
+  const uint32_t heading =
+      frame_heading(from_block ? in.heading_turns : heading_host_, from_block, &flags);
   send_frame(in, heading, flags);
 }
 
 void BoardApp::send_frame(const FrameInputs& in, uint32_t heading, uint8_t extra_flags) {
+  check_rx_overruns();  // lockstep processes blocks from on_byte(), between poll()s
   const bool locked[kCarriers] = {(in.lock_bits & 1u) != 0, (in.lock_bits & 2u) != 0};
   FrameOutput out;
   const uint32_t t0 = hal_.cycles();
@@ -319,6 +356,10 @@ void BoardApp::send_frame(const FrameInputs& in, uint32_t heading, uint8_t extra
   m.frame_flags = extra_flags;
   if (in.gap_before) m.frame_flags |= proto::kFrameBlockGap;
   if (on_defaults_) m.frame_flags |= proto::kFrameDefaults;
+  if (rx_overrun_pending_) {
+    m.frame_flags |= proto::kFrameRxOverrun;
+    rx_overrun_pending_ = false;
+  }
   const uint16_t drops = hal_.tx_drops();
   if (drops != tx_drops_seen_) {
     m.frame_flags |= proto::kFrameTxDrop;

@@ -44,7 +44,9 @@ struct Hal {
   void (*schedule_stop)();
   // The latest closed frame from the slot engine, if any (atomic w.r.t. the slot ISR).
   bool (*take_frame)(FrameInputs* out);
-  uint16_t (*tx_drops)();   // transmit-ring drops so far (the UART driver's counter)
+  uint16_t (*tx_drops)();  // transmit-ring drops so far (the UART driver's counter)
+  uint16_t (
+      *rx_overruns)();      // received bytes lost so far: ring full or hardware overrun (mod 2^16)
   uint16_t probe_overhead;  // cycles of an empty cycles() pair, subtracted from measurements
   uint8_t reset_flags;      // MCUSR at boot (HELLO_RESP)
 };
@@ -82,6 +84,10 @@ class BoardApp {
   bool emit(uint16_t n);
   void on_samples();
   void reset_counters();
+  void check_rx_overruns();
+  // Heading for Eq. 19 of a frame whose host heading is `host` (from_block: this frame's block
+  // carried it); flags kFrameHeadingIgnored and counts when the fixed heading overrides it.
+  uint32_t frame_heading(uint32_t host, bool from_block, uint8_t* flags);
 
   Hal hal_;
   ConfigStore* store_;
@@ -105,7 +111,12 @@ class BoardApp {
   uint32_t max_cycles_;
   uint32_t fifo_underruns_;
   uint32_t fifo_overflows_;
-  uint32_t rx_rejected_seen_;  // unknown-type + bad-length drops already answered by NAK
+  uint32_t rx_rejected_seen_;     // unknown-type + bad-length drops already answered by NAK
+  uint16_t rx_overruns_seen_;     // the driver's counter when last looked at
+  uint32_t rx_overruns_;          // since the counters were reset
+  bool rx_overrun_pending_;       // for the next FRAME's kFrameRxOverrun
+  bool heading_ignored_pending_;  // live: a HEADING differed from the fixed heading
+  uint32_t heading_ignored_;
 };
 
 }  // namespace fw

@@ -64,7 +64,7 @@ namespace hc {
 namespace proto {
 
 // Bumped on any change of a layout or of a message's meaning.
-static const uint16_t kProtocolVersion = 1;
+static const uint16_t kProtocolVersion = 2;
 
 static const uint32_t kBaudRate = 500000;
 static const uint8_t kHeaderBytes = 3;  // type, seq
@@ -126,7 +126,7 @@ static const uint8_t kSetModeLen = 2;
 static const uint8_t kHeadingLen = 4;
 static const uint8_t kAckLen = 3;
 static const uint8_t kNakLen = 5;
-static const uint8_t kStatusLen = 64;
+static const uint8_t kStatusLen = 72;
 static const uint8_t kFrameLen = 66;
 
 // Which side a Decoder receives for: the board accepts host -> board types and vice versa.
@@ -161,12 +161,24 @@ static const uint8_t kNakWrongMode = 4;    // not allowed in the current mode; d
 static const uint8_t kNakFifoFull = 5;     // SAMPLES block dropped: FIFO full; detail = 0
 static const uint8_t kNakEeprom = 6;       // EEPROM write did not verify
 static const uint8_t kNakBadBlock = 7;     // SAMPLES count does not match the schedule; detail = it
+// Bytes were lost in the board's receive ring (the host sent faster than the board reads, e.g.
+// more than lockstep_window() blocks in flight): ref_type 0, ref_seq 0 (the lost message's are
+// unknown), detail = bytes lost since the last such NAK, saturated at 255.
+static const uint8_t kNakRxOverrun = 8;
 
 // FRAME frame_flags (per frame; per-carrier flags are fw::kFlag*).
-static const uint8_t kFrameUnderrun = 0x01;  // real time: the FIFO ran dry during this frame
-static const uint8_t kFrameBlockGap = 0x02;  // this block's frame_index skipped some
-static const uint8_t kFrameDefaults = 0x04;  // running on defaults (EEPROM status != ok)
-static const uint8_t kFrameTxDrop = 0x08;    // a board message was dropped since the last FRAME
+static const uint8_t kFrameUnderrun = 0x01;   // real time: the FIFO ran dry during this frame
+static const uint8_t kFrameBlockGap = 0x02;   // this block's frame_index skipped some
+static const uint8_t kFrameDefaults = 0x04;   // running on defaults (EEPROM status != ok)
+static const uint8_t kFrameTxDrop = 0x08;     // a board message was dropped since the last FRAME
+static const uint8_t kFrameRxOverrun = 0x10;  // received bytes were lost since the last FRAME
+// The heading the host sent (this frame's SAMPLES block; live: a HEADING since the last FRAME)
+// differs from the one used: heading_source is kHeadingFixed.
+static const uint8_t kFrameHeadingIgnored = 0x20;
+
+// The board's receive and transmit rings (firmware/avr/uart0.hpp), bytes: the lockstep window.
+static const uint16_t kBoardRxRing = 256;
+static const uint16_t kBoardTxRing = 256;
 
 // Configuration check codes beyond fw::check_config's 0..5 (CONFIG result).
 static const uint8_t kCheckBadMode = 16;           // boot_mode not a mode
@@ -261,7 +273,9 @@ struct StatusMsg {  // counters are saturating, never wrap
       rx_bad_length;    // the board's Decoder counters
   uint32_t block_gaps;  // SAMPLES frame_index gaps (missing blocks)
   uint32_t fifo_underruns, fifo_overflows;
-  uint32_t tx_drops;  // board messages not sent because the transmit buffer was full
+  uint32_t tx_drops;         // board messages not sent because the transmit buffer was full
+  uint32_t rx_overruns;      // received bytes lost: receive ring full or hardware overrun
+  uint32_t heading_ignored;  // frames whose host heading differed from the fixed one used
 };
 
 struct CarrierResult {
@@ -313,6 +327,23 @@ inline void sat_inc(uint32_t* c) {
 // SAMPLES payload length for count codes: 10 + ceil(10 count / 8).
 inline uint16_t samples_payload_len(uint8_t count) {
   return static_cast<uint16_t>(kSamplesHeaderBytes + (10u * count + 7u) / 8u);
+}
+
+// Wire bytes of a message with this payload (COBS adds one byte below 254, plus two 0x00).
+inline uint16_t wire_len(uint16_t payload) {
+  return static_cast<uint16_t>(payload + kHeaderBytes + kCrcBytes + 3u);
+}
+
+// Lockstep flow control: the most SAMPLES blocks of `count` codes the host may have in flight
+// (sent, their FRAME not yet received). While the board processes one block, the others may all
+// sit in its receive ring (they must fit: (window - 1) wire frames <= ring - 1), and the FRAMEs
+// not yet received all sit in its transmit ring (window FRAMEs <= ring - 1). 60 codes: 3. More
+// overflow the receive ring once the board is slower than the link (NAK kNakRxOverrun).
+inline uint8_t lockstep_window(uint8_t count) {
+  const uint16_t rx =
+      static_cast<uint16_t>(1u + (kBoardRxRing - 1u) / wire_len(samples_payload_len(count)));
+  const uint16_t tx = static_cast<uint16_t>((kBoardTxRing - 1u) / wire_len(kFrameLen));
+  return static_cast<uint8_t>(rx < tx ? rx : tx);
 }
 
 // Code i of a packed 10-bit little-endian bit stream: code i is bits 10i .. 10i+9, bit j of the
@@ -579,6 +610,8 @@ inline uint16_t encode_status(const StatusMsg& m, uint16_t seq, uint8_t* out, ui
   w.u32(m.fifo_underruns);
   w.u32(m.fifo_overflows);
   w.u32(m.tx_drops);
+  w.u32(m.rx_overruns);
+  w.u32(m.heading_ignored);
   return w.finish();
 }
 
@@ -992,6 +1025,8 @@ inline bool parse_status(const uint8_t* p, uint16_t len, StatusMsg* m) {
   m->fifo_underruns = get_u32(p + 52);
   m->fifo_overflows = get_u32(p + 56);
   m->tx_drops = get_u32(p + 60);
+  m->rx_overruns = get_u32(p + 64);
+  m->heading_ignored = get_u32(p + 68);
   return true;
 }
 

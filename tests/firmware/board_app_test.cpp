@@ -23,6 +23,7 @@ using Bytes = std::vector<uint8_t>;
 Bytes g_tx;
 bool g_tx_full = false;
 uint16_t g_tx_drops = 0;
+uint16_t g_rx_overruns = 0;  // what the UART driver would count (ring full, hardware overrun)
 uint32_t g_cycles = 0;
 uint32_t g_us = 0;
 fw::SlotEngine g_engine;
@@ -63,6 +64,9 @@ bool hal_take(fw::FrameInputs* f) {
 uint16_t hal_drops() {
   return g_tx_drops;
 }
+uint16_t hal_rx_overruns() {
+  return g_rx_overruns;
+}
 uint8_t ee_rd(uint16_t a) {
   return g_eeprom.at(a);
 }
@@ -80,6 +84,7 @@ fw::Hal make_hal() {
   h.schedule_stop = hal_stop;
   h.take_frame = hal_take;
   h.tx_drops = hal_drops;
+  h.rx_overruns = hal_rx_overruns;
   h.probe_overhead = 40;
   h.reset_flags = 0x02;
   return h;
@@ -97,6 +102,7 @@ class BoardAppTest : public ::testing::Test {
     g_tx.clear();
     g_tx_full = false;
     g_tx_drops = 0;
+    g_rx_overruns = 0;
     g_us = 0;
     g_running = false;
     std::fill(g_eeprom.begin(), g_eeprom.end(), uint8_t{0xFF});
@@ -430,6 +436,83 @@ TEST_F(BoardAppTest, FullTransmitBufferDropsMessagesAndTheNextFrameSaysSo) {
   EXPECT_EQ(fm.tx_drops, 1);
   EXPECT_EQ(fm.mode, p::kModeLive);
   EXPECT_EQ(r.seq, 2);  // seq 0 was the ACK, 1 the dropped frame: the host sees the gap
+}
+
+p::StatusMsg parse_status_reply(const Msg& r) {
+  p::StatusMsg st{};
+  EXPECT_TRUE(p::parse_status(r.payload.data(), uint16_t(r.payload.size()), &st));
+  return st;
+}
+
+TEST_F(BoardAppTest, BytesTheReceiveRingLostAreNakedFlaggedOnTheNextFrameAndCounted) {
+  boot();
+  set_mode(p::kModeHilLockstep);
+  g_rx_overruns = 7;  // the ring overflowed while a block was being processed
+  send(p::encode_samples, block(0, 100));
+  std::vector<Msg> r = replies();
+  ASSERT_EQ(r.size(), 2u);
+  ASSERT_EQ(r[0].type, p::msg::kNak);
+  p::NakMsg nak{};
+  ASSERT_TRUE(p::parse_nak(r[0].payload.data(), uint16_t(r[0].payload.size()), &nak));
+  EXPECT_EQ(nak.ref_type, 0);
+  EXPECT_EQ(nak.reason, p::kNakRxOverrun);
+  EXPECT_EQ(nak.detail, 7);
+  p::FrameMsg fm{};
+  ASSERT_TRUE(p::parse_frame(r[1].payload.data(), uint16_t(r[1].payload.size()), &fm));
+  EXPECT_EQ(fm.frame_flags & p::kFrameRxOverrun, p::kFrameRxOverrun);
+  // The next frame without new losses is clean; the driver's 16-bit counter may wrap.
+  send(p::encode_samples, block(1, 100));
+  ASSERT_TRUE(p::parse_frame(one_reply(p::msg::kFrame).payload.data(), p::kFrameLen, &fm));
+  EXPECT_EQ(fm.frame_flags & p::kFrameRxOverrun, 0);
+  g_rx_overruns = 2;  // 7 -> 65535 -> 2: 65531 more, the NAK's detail saturates
+  app_->poll();
+  r = replies();
+  ASSERT_EQ(r.size(), 1u);
+  ASSERT_TRUE(p::parse_nak(r[0].payload.data(), uint16_t(r[0].payload.size()), &nak));
+  EXPECT_EQ(nak.detail, 255);
+  send_empty(p::msg::kGetStatus);
+  EXPECT_EQ(parse_status_reply(one_reply(p::msg::kStatus)).rx_overruns, 7u + 65531u);
+  set_mode(p::kModeIdle);  // the counter restarts with the others
+  send_empty(p::msg::kGetStatus);
+  EXPECT_EQ(parse_status_reply(one_reply(p::msg::kStatus)).rx_overruns, 0u);
+}
+
+TEST_F(BoardAppTest, AHostHeadingTheFixedHeadingOverridesIsFlaggedAndCounted) {
+  boot();
+  p::DeviceConfig c = p::default_device_config();
+  c.heading_source = p::kHeadingFixed;
+  c.heading_fixed_turns = 0x40000000u;
+  send(p::encode_set_config, c);
+  one_reply(p::msg::kConfig);
+  set_mode(p::kModeHilLockstep);
+  p::SamplesMsg s = block(0, 100);
+  s.h.heading_turns = 0x12345678u;  // what the host means; the board uses its fixed heading
+  send(p::encode_samples, s);
+  p::FrameMsg fm{};
+  ASSERT_TRUE(p::parse_frame(one_reply(p::msg::kFrame).payload.data(), p::kFrameLen, &fm));
+  EXPECT_EQ(fm.heading_turns, 0x40000000u);
+  EXPECT_EQ(fm.frame_flags & p::kFrameHeadingIgnored, p::kFrameHeadingIgnored);
+  s = block(1, 100);
+  s.h.heading_turns = 0x40000000u;  // the same heading: nothing ignored
+  send(p::encode_samples, s);
+  ASSERT_TRUE(p::parse_frame(one_reply(p::msg::kFrame).payload.data(), p::kFrameLen, &fm));
+  EXPECT_EQ(fm.frame_flags & p::kFrameHeadingIgnored, 0);
+  send_empty(p::msg::kGetStatus);
+  EXPECT_EQ(parse_status_reply(one_reply(p::msg::kStatus)).heading_ignored, 1u);
+
+  // Live mode: a HEADING that the fixed heading overrides flags the next frame.
+  set_mode(p::kModeLive);
+  send(p::encode_heading, p::HeadingMsg{0x01000000u});
+  run_frame_slots();
+  run_frame_slots();
+  app_->poll();
+  ASSERT_TRUE(p::parse_frame(one_reply(p::msg::kFrame).payload.data(), p::kFrameLen, &fm));
+  EXPECT_EQ(fm.heading_turns, 0x40000000u);
+  EXPECT_EQ(fm.frame_flags & p::kFrameHeadingIgnored, p::kFrameHeadingIgnored);
+  run_frame_slots();
+  app_->poll();
+  ASSERT_TRUE(p::parse_frame(one_reply(p::msg::kFrame).payload.data(), p::kFrameLen, &fm));
+  EXPECT_EQ(fm.frame_flags & p::kFrameHeadingIgnored, 0);
 }
 
 }  // namespace

@@ -438,7 +438,8 @@ TEST(ProtocolTest, StatusRoundTrips) {
                         &in.max_cycles,      &in.rx_ok,          &in.rx_crc,
                         &in.rx_truncated,    &in.rx_malformed,   &in.rx_oversized,
                         &in.rx_unknown_type, &in.rx_bad_length,  &in.block_gaps,
-                        &in.fifo_underruns,  &in.fifo_overflows, &in.tx_drops};
+                        &in.fifo_underruns,  &in.fifo_overflows, &in.tx_drops,
+                        &in.rx_overruns,     &in.heading_ignored};
   uint32_t v = 0x01010101u;
   for (uint32_t* f : fields) {
     *f = v;
@@ -468,6 +469,10 @@ TEST(ProtocolTest, StatusRoundTrips) {
   EXPECT_EQ(m.block_gaps, in.block_gaps);
   EXPECT_EQ(m.fifo_underruns, in.fifo_underruns);
   EXPECT_EQ(m.fifo_overflows, in.fifo_overflows);
+  EXPECT_EQ(m.rx_overruns, in.rx_overruns);
+  EXPECT_EQ(m.heading_ignored, in.heading_ignored);
+  EXPECT_EQ(p::get_u32(&r.payload[64]), in.rx_overruns);  // docs/protocol.md §5 offsets
+  EXPECT_EQ(p::get_u32(&r.payload[68]), in.heading_ignored);
   EXPECT_EQ(m.tx_drops, in.tx_drops);
 }
 
@@ -564,7 +569,7 @@ TEST(ProtocolTest, ParsersRejectEveryOtherLength) {
     EXPECT_EQ(p::parse_heading(buf.data(), len, &f), len == 4);
     EXPECT_EQ(p::parse_ack(buf.data(), len, &g), len == 3);
     EXPECT_EQ(p::parse_nak(buf.data(), len, &h), len == 5);
-    EXPECT_EQ(p::parse_status(buf.data(), len, &i), len == 64);
+    EXPECT_EQ(p::parse_status(buf.data(), len, &i), len == 72);
     EXPECT_EQ(p::parse_frame(buf.data(), len, &j), len == 66);
   }
 }
@@ -937,6 +942,14 @@ TEST(ProtocolTest, SeqGapCounterOnBlockIndices) {
   EXPECT_EQ(g.observe(0), 0u);
   EXPECT_EQ(g.observe(100), 99u);
   EXPECT_EQ(g.missing(), 99u);
+}
+
+// docs/protocol.md §6: three 60-code blocks in flight; the rings' sizes bound it.
+TEST(ProtocolTest, LockstepWindowFollowsFromTheBoardsRings) {
+  EXPECT_EQ(p::wire_len(p::samples_payload_len(60)), 93u);
+  EXPECT_EQ(p::wire_len(p::kFrameLen), 74u);
+  EXPECT_EQ(p::lockstep_window(60), 3u);  // 2 x 93 <= 255 < 3 x 93; 3 x 74 <= 255 < 4 x 74
+  EXPECT_EQ(p::lockstep_window(96), 2u);  // 138-byte blocks: one more fits beside the one read
 }
 
 }  // namespace

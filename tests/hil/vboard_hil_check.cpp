@@ -1,12 +1,13 @@
 // Slower virtual-board checks (CTest label hil, tests/cmake/hil.cmake): real-time throttling,
 // flashing through the real avrdude and Debian's stk500v2 bootloader, and the project's own
-// firmware booting in the virtual board.
+// firmware booting in the virtual board, its lockstep window and its heading-mismatch flag.
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -14,6 +15,7 @@
 
 #include "firmware/core/protocol.hpp"
 #include "hil/pty_transport.hpp"
+#include "hil/session.hpp"
 #include "hil/vboard.hpp"
 
 namespace hc::hil {
@@ -119,6 +121,138 @@ TEST(VBoardHil, ProjectFirmwareBootsAndAnswersHelloOnItsUart) {
   EXPECT_EQ(resp.protocol_version, proto::kProtocolVersion);
   EXPECT_EQ(board.uart_baud(), proto::kBaudRate);  // U2X0, UBRR0 = 3: exactly 500000
   EXPECT_EQ(board.failure(), "");
+}
+
+// The firmware in the virtual board (free-running), after the handshake.
+struct FirmwareLink {
+  static constexpr uint8_t kCodes = 60;  // the board's schedule (HELLO_RESP max_block_codes)
+  std::unique_ptr<VBoard> board;
+  std::unique_ptr<PtyTransport> link;
+  std::unique_ptr<Session> session_;
+  BoardInfo info;
+  FirmwareLink() {
+    VBoard::set_simavr_log_level(1);
+    VBoardConfig c;
+    c.elf = HC_FIRMWARE_ELF;
+    c.wait_for_client = true;
+    board = std::make_unique<VBoard>(c);
+    board->start();
+    link = std::make_unique<PtyTransport>(board->port_path(), proto::kBaudRate);
+    session_ = std::make_unique<Session>(*link, "virtual board");
+    HandshakeTiming t;
+    t.boot_wait = 0ms;
+    info = session_->handshake(t);
+  }
+  Session& session() { return *session_; }
+  static proto::SamplesMsg block(uint32_t index, uint32_t heading) {
+    proto::SamplesMsg b{};
+    b.h.frame_index = index;
+    b.h.heading_turns = heading;
+    b.h.lock_bits = 3;
+    b.h.count = kCodes;
+    for (uint8_t i = 0; i < b.h.count; ++i)
+      b.codes[i] = static_cast<uint16_t>((200 + 13 * i) % 1024);
+    return b;
+  }
+  // FRAMEs and receive-overrun NAKs until nothing comes for `quiet`.
+  void collect(std::vector<proto::FrameMsg>* frames, int* overrun_naks,
+               std::chrono::milliseconds quiet = 1500ms) {
+    while (const auto m = session().receive(quiet)) {
+      proto::FrameMsg f{};
+      proto::NakMsg n{};
+      if (m->type == proto::msg::kFrame &&
+          proto::parse_frame(m->payload.data(), static_cast<uint16_t>(m->payload.size()), &f))
+        frames->push_back(f);
+      if (m->type == proto::msg::kNak &&
+          proto::parse_nak(m->payload.data(), static_cast<uint16_t>(m->payload.size()), &n) &&
+          n.reason == proto::kNakRxOverrun)
+        ++*overrun_naks;
+    }
+  }
+};
+
+// docs/protocol.md §6: the host may keep lockstep_window(60) = 3 blocks in flight; blocks sent
+// back to back overrun the board's receive ring, and the board says so (NAK, FRAME flag, STATUS).
+TEST(VBoardHil, LockstepWindowLosesNothingAndBlocksBeyondItOverrunTheReceiveRingVisibly) {
+  FirmwareLink f;
+  ASSERT_EQ(f.info.hello.max_block_codes, FirmwareLink::kCodes);
+  const size_t window = proto::lockstep_window(f.info.hello.max_block_codes);
+  ASSERT_EQ(window, 3u);
+
+  f.session().set_mode(proto::kModeHilLockstep, true);
+  const uint32_t n = 60;
+  uint32_t sent = 0;
+  std::vector<proto::FrameMsg> frames;
+  int naks = 0;
+  while (sent < window) f.session().send_samples(FirmwareLink::block(sent++, 0));
+  while (frames.size() < n) {
+    const auto m = f.session().receive(2000ms);
+    ASSERT_TRUE(m) << "no FRAME within 2 s after " << frames.size() << " of " << n;
+    proto::FrameMsg fm{};
+    if (m->type == proto::msg::kNak) ++naks;
+    if (m->type != proto::msg::kFrame ||
+        !proto::parse_frame(m->payload.data(), static_cast<uint16_t>(m->payload.size()), &fm))
+      continue;
+    EXPECT_EQ(fm.frame_index, frames.size());
+    EXPECT_EQ(fm.frame_flags & proto::kFrameRxOverrun, 0);
+    frames.push_back(fm);
+    if (sent < n) f.session().send_samples(FirmwareLink::block(sent++, 0));
+  }
+  EXPECT_EQ(naks, 0);
+  const proto::StatusMsg in_window = f.session().get_status();
+  EXPECT_EQ(in_window.rx_overruns, 0u);
+  EXPECT_EQ(in_window.rx_crc + in_window.rx_truncated + in_window.rx_malformed, 0u);
+  EXPECT_EQ(in_window.blocks_received, n);
+
+  // The same blocks all at once: the board processes a block slower than the next one arrives.
+  f.session().set_mode(proto::kModeHilLockstep, true);
+  const uint32_t burst = 100;
+  for (uint32_t i = 0; i < burst; ++i) f.session().send_samples(FirmwareLink::block(i, 0));
+  frames.clear();
+  f.collect(&frames, &naks);
+  const proto::StatusMsg over = f.session().get_status();
+  bool flagged = false;
+  for (const auto& fm : frames) flagged = flagged || (fm.frame_flags & proto::kFrameRxOverrun);
+  std::printf(
+      "%u blocks back to back: %zu FRAMEs, %d receive-overrun NAKs, rx_overruns %u, "
+      "blocks_received %u\n",
+      burst, frames.size(), naks, over.rx_overruns, over.blocks_received);
+  EXPECT_LT(frames.size(), burst);
+  EXPECT_GT(naks, 0);
+  EXPECT_TRUE(flagged);
+  EXPECT_GT(over.rx_overruns, 0u);
+  EXPECT_EQ(over.blocks_received, frames.size());  // every block the board got was answered
+  EXPECT_EQ(f.board->failure(), "");
+}
+
+// What the host sends and what the board uses: with heading_source = fixed the board uses its
+// fixed heading, and flags each frame whose block carried another (and counts them in STATUS).
+TEST(VBoardHil, SamplesHeadingTheFixedHeadingOverridesIsFlaggedAndCounted) {
+  FirmwareLink f;
+  proto::DeviceConfig c = proto::default_device_config();
+  c.heading_source = proto::kHeadingFixed;
+  c.heading_fixed_turns = 0x20000000u;
+  f.session().set_config(c);
+  f.session().set_mode(proto::kModeHilLockstep, true);
+  const uint32_t headings[] = {0x11111111u, 0x20000000u, 0x33333333u};
+  for (uint32_t i = 0; i < 3; ++i) {
+    const auto fm = f.session().exchange(FirmwareLink::block(i, headings[i]), 2000ms);
+    ASSERT_TRUE(fm) << "no FRAME for block " << i;
+    EXPECT_EQ(fm->heading_turns, 0x20000000u);
+    EXPECT_EQ((fm->frame_flags & proto::kFrameHeadingIgnored) != 0, headings[i] != 0x20000000u)
+        << "block " << i;
+  }
+  EXPECT_EQ(f.session().get_status().heading_ignored, 2u);
+  // From the host: no flag, the block's heading used.
+  c.heading_source = proto::kHeadingFromHost;
+  f.session().set_mode(proto::kModeIdle, true);
+  f.session().set_config(c);
+  f.session().set_mode(proto::kModeHilLockstep, true);
+  const auto fm = f.session().exchange(FirmwareLink::block(0, 0x11111111u), 2000ms);
+  ASSERT_TRUE(fm);
+  EXPECT_EQ(fm->heading_turns, 0x11111111u);
+  EXPECT_EQ(fm->frame_flags & proto::kFrameHeadingIgnored, 0);
+  EXPECT_EQ(f.session().get_status().heading_ignored, 0u);
 }
 #endif
 
