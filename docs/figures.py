@@ -146,6 +146,7 @@ def fw():
     # git) is a string in .data, padded to even bytes (measured: "unknown" 2 B less, an id with
     # "-dirty" 6 B more): quote the bytes of a clean checkout's build.
     build_id = find(r"hello: firmware \S+ build (\S+)", out, "build id")
+    f["protocol"] = find(r"hello: firmware \S+ build \S+ protocol (\d+)", out, "protocol")
     padded = lambda n: (n + 2) // 2 * 2  # n characters and the terminating NUL
     data = sec.get("data", 0) - (padded(len(build_id)) - padded(8))
     f.update(text=sec.get("text", 0), data=data, bss=sec.get("bss", 0), noinit=sec.get("noinit", 0))
@@ -254,8 +255,8 @@ def firmware_modes_table():
     f = fw()
     return [
         "| check | result |", "|---|---|",
-        "| handshake | HELLO_RESP with the nonce, protocol 1, firmware 1.0.0, build id, EEPROM "
-        "status, reset flags |",
+        f"| handshake | HELLO_RESP with the nonce, protocol {f['protocol']}, firmware 1.0.0, build id, "
+        "EEPROM status, reset flags |",
         f"| lockstep, full calibration, host headings 0.04 turn apart, 50 blocks each sent after "
         f"the previous frame | {f['ls_frames']} frames, {f['ls_exact']} bit-exact against "
         f"`fw::process_frame`, **{f['ls_rate']} frames/s** |",
