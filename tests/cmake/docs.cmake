@@ -2,7 +2,11 @@
 # (label docs): tools/docs_figures.sh regenerates every marked block into a temporary copy and
 # fails with a diff when a committed doc is out of date. It reuses the accuracy runs
 # (tools/accuracy.sh, tests/cmake/accuracy.cmake) and the firmware ELF; the rest takes a few
-# seconds. Only the g++ build runs it (one build is the docs' reference).
+# seconds. Only the g++ build runs it (one build is the docs' reference), never a cross build
+# (its programs run under an emulator, and the docs quote the host's build).
+if(CMAKE_CROSSCOMPILING)
+  return()
+endif()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND DEFINED HC_FIRMWARE_ELF)
   add_test(NAME docs.generated_blocks_are_up_to_date
            COMMAND ${PROJECT_SOURCE_DIR}/tools/docs_figures.sh --build ${PROJECT_BINARY_DIR}
