@@ -4,7 +4,7 @@ arguments). Rewrites the generated blocks of README.md and docs/*.md from the co
 produce them (README, "Docs that stay true").
   docs/figures.py MODE REPO BUILD ACCURACY SCRATCH   MODE: check or write
 """
-import difflib, json, os, re, shutil, subprocess, sys, textwrap
+import difflib, json, os, re, subprocess, sys, textwrap
 
 mode, repo, build, accuracy, scratch = sys.argv[1:]
 # README last: its recipes quote runs that the docs' console blocks make (out/robot/...).
@@ -21,8 +21,8 @@ def sh(cmd, stderr=False, timeout=120, check=True):
     """Runs a command of a recipe, returns its stdout (and stderr, after it, with stderr=True).
     Its failure fails the regeneration (an error is never quoted as a figure) unless check=False:
     then the lines a recipe looks for must still be there."""
-    r = subprocess.run(cmd, cwd=repo, capture_output=True, text=True, encoding="utf-8",
-                       errors="replace", timeout=timeout)
+    r = subprocess.run(cmd, cwd=repo, stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                       encoding="utf-8", errors="replace", timeout=timeout)
     if r.returncode != 0 and not check:
         print(f"docs_figures.sh: note: {' '.join(cmd)} exited {r.returncode}", file=sys.stderr)
     elif r.returncode != 0:
@@ -81,8 +81,8 @@ def transcript(name, body):
                    "printf '%d\\n' $__rc >&3"]
     rcs = f"{scratch}/rc"
     r = subprocess.run(["bash", "-c", "exec 3>" + rcs + "\n" + "\n".join(script)], cwd=work,
-                       capture_output=True, text=True, encoding="utf-8", errors="replace",
-                       timeout=300)
+                       stdin=subprocess.DEVNULL, capture_output=True, text=True, encoding="utf-8",
+                       errors="replace", timeout=300)
     parts = re.split(r"\n\x1e\d+\n", "\n" + r.stdout)[1:]
     codes = open(rcs).read().split()
     if len(parts) != len(commands) or len(codes) != len(commands):
