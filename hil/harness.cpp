@@ -379,9 +379,18 @@ void check_timing(SetResult& r, const Stimulus& st, const HarnessOptions& o) {
     t.cycles_max = std::max(t.cycles_max, rec.board.cycles);
     t.underrun_counter = std::max<uint32_t>(t.underrun_counter, rec.board.fifo_underruns);
     if (prev && rec.frame_index == prev->frame_index + 1) {
-      board_dt.push_back(static_cast<double>(
-          static_cast<uint32_t>(rec.board.timestamp_us - prev->board.timestamp_us)));
-      host_dt.push_back(1e6 * (rec.host_arrival_s - prev->host_arrival_s));
+      // The board's clock is the interval of two consecutive frames with no underrun frame
+      // between (the FRAME's saturating underrun counter unchanged and below its limit): an
+      // underrun frame is a slot of the schedule the host left empty, not a slower clock.
+      const bool underrun_between = rec.board.fifo_underruns != prev->board.fifo_underruns ||
+                                    rec.board.fifo_underruns == UINT16_MAX;
+      if (underrun_between && r.mode == HilMode::Realtime) {
+        ++t.periods_excluded;
+      } else {
+        board_dt.push_back(static_cast<double>(
+            static_cast<uint32_t>(rec.board.timestamp_us - prev->board.timestamp_us)));
+        host_dt.push_back(1e6 * (rec.host_arrival_s - prev->host_arrival_s));
+      }
     }
     prev = &rec;
   }

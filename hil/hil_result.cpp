@@ -43,4 +43,12 @@ int exit_code(const std::vector<Verdict>& verdicts) {
   return 0;
 }
 
+std::vector<std::string> timing_failures(const TimingResult& t) {
+  std::vector<std::string> out;
+  if (t.period_checked && !t.period_ok) out.push_back("board clock");
+  if (!t.underrun_ok) out.push_back("host starvation");
+  if (!t.cycles_ok) out.push_back("processing cycles");
+  return out;
+}
+
 }  // namespace hc::hil

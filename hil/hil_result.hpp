@@ -5,9 +5,10 @@
 //   5 link      the link failed (handshake, disconnect) or frames were lost that the link
 //               accounting cannot explain, or (without fault injection) any frame was lost
 //   1 mismatch  a frame the board computed differs from its golden frame
-//   3 timing    real time: mean period off 10 ms by more than 0.1 %, a FIFO underrun, or (lockstep
-//               with one block in flight, where a FRAME's cycles are the processing alone) a
-//               frame's processing cycles over the budget
+//   3 timing    real time: the board's clock (mean period of its timestamps, underrun frames
+//               left out, off 10 ms by more than 0.1 %) or the host's starvation of the FIFO (an
+//               underrun), or (lockstep with one block in flight, where a FRAME's cycles are the
+//               processing alone) a frame's processing cycles over the budget
 //   4 accuracy  position error over the set's budget
 //   0 pass
 //   2 is bad input (usage, a set that does not load, a missing ELF): no run.
@@ -32,6 +33,12 @@ const char* verdict_name(Verdict v);  // "pass", "mismatch", "timing", "accuracy
 // The run's exit code: the worst verdict by the order above.
 int exit_code(const std::vector<Verdict>& verdicts);
 
+struct TimingResult;
+// What failed of a set's timing, by owner: "board clock" (the period of the board's
+// timestamps), "host starvation" (FIFO underruns: the host did not keep the FIFO fed),
+// "processing cycles" (over the budget); empty when the timing passed.
+std::vector<std::string> timing_failures(const TimingResult& t);
+
 // One block sent (realtime: also blocks whose FRAME never came).
 struct FrameRecord {
   uint32_t frame_index = 0;
@@ -50,9 +57,13 @@ struct Divergence {
   int64_t expected = 0, got = 0;
 };
 
+// Real-time timing has two owners, judged apart: the board's clock (period_*: its timestamps
+// over consecutive frames with no underrun between) and the host, which must keep the board's
+// FIFO fed (underruns: FRAMEs flagged kFrameUnderrun while blocks were to come).
 struct TimingResult {
   bool period_checked = false;  // real time only (lockstep runs as fast as the link allows)
   size_t periods = 0;           // consecutive received frame pairs used
+  size_t periods_excluded = 0;  // consecutive pairs with an underrun frame between (not used)
   double period_mean_us = 0, period_std_us = 0, period_min_us = 0, period_max_us = 0;
   double period_error_pct = 0;  // (mean - 10 ms) / 10 ms * 100
   double period_tolerance_pct = 0.1;

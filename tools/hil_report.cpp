@@ -101,14 +101,17 @@ std::vector<Check> timing_checks(const SetResult& r) {
   } else {
     p.message = fmt(
         "mean period %.3f us (%+.4f %% off 10 ms, tolerance %.3f %%), std %.3f us, min %.3f us, "
-        "max %.3f us over %zu periods; host arrival jitter std %.1f us, max %.1f us",
+        "max %.3f us over %zu periods of the board's timestamps (%zu with an underrun between "
+        "left out); host arrival jitter std %.1f us, max %.1f us",
         t.period_mean_us, t.period_error_pct, t.period_tolerance_pct, t.period_std_us,
-        t.period_min_us, t.period_max_us, t.periods, t.host_jitter_std_us, t.host_jitter_max_us);
+        t.period_min_us, t.period_max_us, t.periods, t.periods_excluded, t.host_jitter_std_us,
+        t.host_jitter_max_us);
     if (!t.period_ok) {
       p.status = Status::Fail;
-      p.message = (t.periods == 0 ? std::string("no consecutive frame pair to measure; ")
-                                  : std::string("period off 10 ms: ")) +
-                  p.message;
+      p.message =
+          (t.periods == 0 ? std::string("board clock: no consecutive frame pair to measure; ")
+                          : std::string("board clock: period off 10 ms: ")) +
+          p.message;
     }
   }
   out.push_back(p);
@@ -135,7 +138,10 @@ std::vector<Check> timing_checks(const SetResult& r) {
       fmt("%u frames flagged FIFO underrun, board counter %u", t.underruns, t.underrun_counter);
   if (!t.underrun_ok) {
     u.status = Status::Fail;
-    u.message = "FIFO underrun: " + u.message;
+    u.message =
+        "host starvation: the host did not keep the board's FIFO fed (the board's clock is "
+        "judged apart, timing.period): " +
+        u.message;
   } else if (r.mode != HilMode::Realtime) {
     u.status = Status::Skip;
     u.message = std::string("no real-time FIFO in ") + mode_str(r.mode) + " mode";
@@ -786,6 +792,8 @@ nlohmann::json set_result_json(const hil::SetResult& r) {
         {"cycles_max", t.cycles_max},
         {"cycles_mean", t.cycles_mean},
         {"cycles_budget", t.cycles_budget},
+        {"periods_excluded", t.periods_excluded},
+        {"failed", hil::timing_failures(t)},
         {"underruns", t.underruns},
         {"underrun_counter", t.underrun_counter},
         {"wall_s", t.wall_s},

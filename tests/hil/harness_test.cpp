@@ -162,6 +162,33 @@ TEST(HarnessTest, RealTimePeriodOffByMoreThanATenthOfAPercentIsATimingFailure) {
   EXPECT_TRUE(r.timing.period_checked);
   EXPECT_FALSE(r.timing.period_ok);
   EXPECT_EQ(r.verdict, Verdict::Timing);
+  EXPECT_EQ(timing_failures(r.timing), std::vector<std::string>{"board clock"});
+}
+
+TEST(HarnessTest, UnderrunsAreTheHostsStarvationNotASlowBoardClock) {
+  // The board's clock is 10,000 +- 4 us, but the host left it without a block twice (3 and 1
+  // underrun frames before frames 40 and 70): their intervals are 40 and 20 ms.
+  SetResult r = perfect_run(xy_table(), 100);
+  r.mode = HilMode::Realtime;
+  uint32_t t = 0;
+  uint16_t underruns = 0;
+  for (size_t i = 0; i < 100; ++i) {
+    const uint16_t before = i == 40 ? 3 : i == 70 ? 1 : 0;
+    t += static_cast<uint32_t>(10000 * (1 + before) + (i % 3 == 0 ? 4 : i % 3 == 1 ? -4 : 0));
+    underruns = static_cast<uint16_t>(underruns + before);
+    r.records[i].board.timestamp_us = t;
+    r.records[i].board.fifo_underruns = underruns;
+  }
+  r.timing.underruns = 4;
+  evaluate(r, xy_table(), HarnessOptions{});
+  EXPECT_EQ(r.timing.periods, 97u);
+  EXPECT_EQ(r.timing.periods_excluded, 2u);
+  EXPECT_NEAR(r.timing.period_mean_us, 10000.0, 0.1);
+  EXPECT_LE(r.timing.period_max_us, 10008.0);
+  EXPECT_TRUE(r.timing.period_ok);
+  EXPECT_FALSE(r.timing.underrun_ok);
+  EXPECT_EQ(r.verdict, Verdict::Timing);
+  EXPECT_EQ(timing_failures(r.timing), std::vector<std::string>{"host starvation"});
 }
 
 TEST(HarnessTest, RepeatedStreamKeepsCountingFrameIndexOverTheSetsFrames) {

@@ -285,6 +285,7 @@ TEST(HilReportTest, SetJsonHasEveryFigureButNoPerFrameArrays) {
   EXPECT_EQ(j["timing"]["cycles_max"], 15600);
   EXPECT_EQ(j["timing"]["cycles_budget"], 16000);
   EXPECT_EQ(j["timing"]["period_ok"], false);
+  EXPECT_EQ(j["timing"]["failed"], json::array({"board clock"}));
   EXPECT_EQ(j["accuracy"]["sigma_x_mm"], 0.512);
   EXPECT_EQ(j["accuracy"]["paper_sigma_y_mm"], 0.6);
   EXPECT_TRUE(j["accuracy"]["budget_mm"].is_null());
@@ -615,7 +616,32 @@ TEST(HilReportTest, ConsoleSummaryHasOneLinePerSetThenWhatFailed) {
             std::string::npos)
       << s;
   EXPECT_NE(
-      s.find("lighting_dark realtime: timing.period: period off 10 ms: mean period 10012.000"),
+      s.find("lighting_dark realtime: timing.period: board clock: period off 10 ms: mean period "
+             "10012.000"),
       std::string::npos);
   EXPECT_EQ(lines.back(), "hil: 4 sets: 1 mismatch, 2 pass, 1 timing; verdict mismatch (exit 1)");
+}
+
+TEST(HilReportTest, HostStarvationIsNamedApartFromTheBoardClockInEveryOutput) {
+  SetResult s = realtime();
+  s.timing.period_mean_us = 10000.0;
+  s.timing.period_error_pct = 0.0;
+  s.timing.period_ok = true;
+  s.timing.periods_excluded = 3;
+  s.timing.underruns = 3;
+  s.timing.underrun_ok = false;
+  const json j = hc::tools::set_result_json(s);
+  EXPECT_EQ(j["timing"]["failed"], json::array({"host starvation"}));
+  EXPECT_EQ(j["timing"]["periods_excluded"], 3);
+  const std::string underruns = j["checks"]["timing.underruns"]["message"];
+  EXPECT_EQ(underruns.rfind("host starvation: the host did not keep the board's FIFO fed", 0), 0u)
+      << underruns;
+  std::ostringstream console;
+  hc::tools::print_summary(console, {s});
+  EXPECT_NE(console.str().find("lighting_dark realtime: timing.underruns: host starvation"),
+            std::string::npos)
+      << console.str();
+  EXPECT_EQ(console.str().find("board clock"), std::string::npos) << console.str();
+  const std::string x = hc::tools::junit_xml({s});
+  EXPECT_NE(x.find("message=\"host starvation: the host did not keep"), std::string::npos) << x;
 }
