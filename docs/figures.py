@@ -516,8 +516,28 @@ def regenerate(path):
     return "\n".join(out)
 
 
+# The plots docs/accuracy.md shows, as tools/accuracy.sh draws them (gnuplot's output is
+# byte-for-byte reproducible on one Debian release).
+IMAGES = [(f"docs/accuracy/{e}_{p}.png", f"{e}.analysis/carrier0/{p}.png")
+          for e, plots in (("paper_robot", ("xy_path", "x_t", "autocorrelation", "histograms")),
+                           ("paper_xy_table", ("xy_path", "autocorrelation", "histograms")))
+          for p in plots] if os.path.exists(f"{repo}/docs/accuracy.md") else []
+
 status = 0
 try:
+    for doc, src in IMAGES:
+        if not os.path.exists(f"{accuracy}/{src}"):
+            raise Failure(f"{doc}: {accuracy}/{src} was not drawn (is gnuplot installed?)")
+        new = open(f"{accuracy}/{src}", "rb").read()
+        if os.path.exists(f"{repo}/{doc}") and open(f"{repo}/{doc}", "rb").read() == new:
+            continue
+        if mode == "write":
+            open(f"{repo}/{doc}.tmp", "wb").write(new)
+            os.replace(f"{repo}/{doc}.tmp", f"{repo}/{doc}")
+            print(f"docs_figures.sh: rewrote {doc}")
+        else:
+            print(f"Binary files a/{doc} and b/{doc} (tools/accuracy.sh: {src}) differ")
+            status = 1
     for doc in docs:
         old = open(f"{repo}/{doc}", encoding="utf-8").read()
         if "<!-- generated" not in old:

@@ -11,6 +11,7 @@
 #   output                                  are replaced by its output (stdout and stderr)
 #   ```
 #   <!-- end generated -->
+# The plots docs/accuracy.md shows (docs/accuracy/*.png) are tools/accuracy.sh's, byte for byte.
 # Only deterministic figures are generated: bit-exact outputs, simulation figures, avr-size
 # bytes, emulator cycle counts; never host timings.
 #
