@@ -1,6 +1,8 @@
 #include "hil/session.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <thread>
 
@@ -58,6 +60,9 @@ std::string nak_text(const p::NakMsg& nak) {
       return "the EEPROM write did not verify";
     case p::kNakBadBlock:
       return "SAMPLES count " + std::to_string(nak.detail) + " differs from the board's schedule";
+    case p::kNakConfigCrc:
+      return "the staged configuration's CRC differs from the one committed (parts staged: mask " +
+             std::to_string(nak.detail) + "; did the board reset?)";
     case p::kNakRxOverrun:
       return "the board's receive ring overflowed (" + std::to_string(nak.detail) +
              (nak.detail == 255 ? "+" : "") +
@@ -245,13 +250,15 @@ BoardInfo Session::handshake(const HandshakeTiming& timing) {
 Message Session::request(const std::function<uint16_t()>& resend,
                          const std::function<bool(const Message&, uint16_t)>& accept,
                          const char* what) {
+  std::vector<uint16_t> seqs;
   for (int attempt = 0; attempt <= retries_; ++attempt) {
     if (attempt > 0) ++counters_.retries;
-    const uint16_t seq = resend();
+    seqs.push_back(resend());
     const auto deadline = clock_type::now() + reply_timeout_;
     while (true) {
       for (auto it = queue_.begin(); it != queue_.end(); ++it) {
-        if (!accept(*it, seq)) continue;
+        if (std::none_of(seqs.begin(), seqs.end(), [&](uint16_t q) { return accept(*it, q); }))
+          continue;
         Message m = std::move(*it);
         queue_.erase(it);
         return m;
@@ -298,21 +305,42 @@ proto::ConfigMsg Session::get_config() {
   return c;
 }
 
-proto::ConfigMsg Session::set_config(const p::DeviceConfig& config) {
-  const Message m = request([&] { return send(p::encode_set_config, config); },
-                            [&](const Message& x, uint16_t seq) {
-                              return x.type == p::msg::kConfig ||
-                                     ack_for(x, p::msg::kSetConfig, seq, port_, "SET_CONFIG");
-                            },
-                            "SET_CONFIG");
-  p::ConfigMsg c{};
-  p::parse_config(m.payload.data(), static_cast<uint16_t>(m.payload.size()), &c);
-  if (c.result != 0)
+proto::ConfigResultMsg Session::set_config(const p::DeviceConfig& config) {
+  uint8_t image[p::kDeviceConfigLen];
+  p::put_device_config(config, image);
+  for (uint8_t part = 0; part < p::kConfigParts; ++part) {
+    p::SetConfigPart m{};
+    m.part = part;
+    std::copy_n(image + part * p::kConfigPartBytes, p::kConfigPartBytes, m.bytes);
+    request([&] { return send(p::encode_set_config, m); },
+            [&](const Message& x, uint16_t seq) {
+              return ack_for(x, p::msg::kSetConfig, seq, port_, "SET_CONFIG");
+            },
+            "SET_CONFIG");
+  }
+  const uint16_t crc = p::crc16(image, p::kDeviceConfigLen);
+  p::ConfigResultMsg r{};
+  request([&] { return send(p::encode_commit_config, p::CommitConfigMsg{crc}); },
+          [&](const Message& x, uint16_t seq) {
+            if (x.type != p::msg::kConfigResult)
+              return ack_for(x, p::msg::kCommitConfig, seq, port_, "COMMIT_CONFIG");
+            return p::parse_config_result(x.payload.data(), static_cast<uint16_t>(x.payload.size()),
+                                          &r) &&
+                   r.ref_seq == seq;
+          },
+          "COMMIT_CONFIG");
+  if (r.result != 0)
     throw SessionError(SessionErrorKind::Refused,
                        port_ + " rejected the configuration: check code " +
-                           std::to_string(c.result) + ", first bad item " +
-                           std::to_string(c.first_bad) + " (docs/protocol.md §5)");
-  return c;
+                           std::to_string(r.result) + ", first bad item " +
+                           std::to_string(r.first_bad) + " (docs/protocol.md §5)");
+  if (r.crc != crc) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "configuration CRC 0x%04X after the commit, 0x%04X sent", r.crc,
+                  crc);
+    throw SessionError(SessionErrorKind::Refused, port_ + " reports " + buf);
+  }
+  return r;
 }
 
 void Session::save_config() {
@@ -341,11 +369,22 @@ void Session::set_mode(uint8_t mode, bool reset_counters) {
 }
 
 proto::StatusMsg Session::get_status() {
-  const Message m =
-      request([&] { return send_empty(p::msg::kGetStatus); },
-              [](const Message& x, uint16_t) { return x.type == p::msg::kStatus; }, "GET_STATUS");
+  uint8_t record[p::kStatusRecordLen];
+  for (uint8_t part = 0; part < p::kStatusParts; ++part) {
+    p::StatusPart sp{};
+    request([&] { return send(p::encode_get_status, p::GetStatusMsg{part}); },
+            [&](const Message& x, uint16_t seq) {
+              if (x.type != p::msg::kStatus)
+                return ack_for(x, p::msg::kGetStatus, seq, port_, "GET_STATUS");
+              return p::parse_status(x.payload.data(), static_cast<uint16_t>(x.payload.size()),
+                                     &sp) &&
+                     sp.ref_seq == seq && sp.part == part;
+            },
+            "GET_STATUS");
+    std::copy_n(sp.bytes, p::kStatusPartBytes, record + part * p::kStatusPartBytes);
+  }
   p::StatusMsg s{};
-  p::parse_status(m.payload.data(), static_cast<uint16_t>(m.payload.size()), &s);
+  p::read_status_record(record, &s);
   return s;
 }
 
@@ -366,6 +405,52 @@ std::optional<proto::FrameMsg> Session::exchange(const p::SamplesMsg& block, mil
     if (left.count() <= 0) return std::nullopt;
     pump(left);
   }
+}
+
+unsigned hello_attempts(const HandshakeTiming& t) {
+  // handshake()'s schedule: after boot_wait, bursts of one HELLO every hello_retry for
+  // hello_burst, each followed by bootloader_quiet, until timeout.
+  const auto retry = std::max(t.hello_retry, milliseconds(1));
+  unsigned n = 0;
+  milliseconds at = t.boot_wait;
+  while (at < t.timeout) {
+    const milliseconds burst_end = at + t.hello_burst;
+    for (; at < burst_end && at < t.timeout; at += retry) ++n;
+    at = std::max(at, burst_end) + t.bootloader_quiet;
+  }
+  return n;
+}
+
+std::vector<LinkExchange> run_exchanges(const HandshakeTiming& timing, int retries) {
+  const unsigned a = static_cast<unsigned>(std::max(retries, 0)) + 1u;
+  const auto w = [](unsigned payload) {
+    return unsigned{p::wire_len(static_cast<uint16_t>(payload))};
+  };
+  return {
+      {"HELLO", w(p::kHelloReqLen) + w(p::kHelloRespLen), hello_attempts(timing), 1},
+      {"SET_MODE", w(p::kSetModeLen) + w(p::kAckLen), a, 3},
+      {"SET_CONFIG part", w(p::kSetConfigLen) + w(p::kAckLen), a, p::kConfigParts},
+      {"COMMIT_CONFIG", w(p::kCommitConfigLen) + w(p::kConfigResultLen), a, 1},
+      {"GET_STATUS part", w(p::kGetStatusLen) + w(p::kStatusLen), a, p::kStatusParts},
+  };
+}
+
+double config_failure_probability(double p, const std::vector<LinkExchange>& exchanges) {
+  double sum = 0;
+  for (const LinkExchange& e : exchanges) {
+    const double lost = 1.0 - std::pow(1.0 - p, static_cast<double>(e.bytes));
+    sum += static_cast<double>(e.count) * std::pow(lost, static_cast<double>(e.attempts));
+  }
+  return sum;
+}
+
+double max_fault_rate(const std::vector<LinkExchange>& exchanges, double bound) {
+  double lo = 0.0, hi = 1.0;
+  while (hi - lo > 1e-6) {
+    const double mid = 0.5 * (lo + hi);
+    (config_failure_probability(mid, exchanges) < bound ? lo : hi) = mid;
+  }
+  return lo;
 }
 
 }  // namespace hc::hil

@@ -6,10 +6,15 @@
 //   through one proto::Decoder (host side), whose counters say what was dropped and why; the
 //   board's seq numbers go through a SeqGapCounter from the HELLO_RESP on, so a lost board
 //   message is counted even when nothing else shows it.
-// * Requests (GET_CONFIG, SET_CONFIG, SET_MODE, GET_STATUS, SAVE_CONFIG) wait for their reply
-//   (CONFIG/STATUS, or the ACK/NAK whose ref_seq is the request's) and are re-sent up to
-//   `retries` times when the reply does not come within `reply_timeout`: on a faulty link the
-//   request or its reply may be lost, and each of these requests may be repeated without harm.
+// * Requests (GET_CONFIG, SET_CONFIG parts and COMMIT_CONFIG, SET_MODE, GET_STATUS parts,
+//   SAVE_CONFIG) wait for their reply (CONFIG, or the CONFIG_RESULT/STATUS/ACK/NAK whose ref_seq
+//   is the request's) and are re-sent up to `retries` times when the reply does not come within
+//   `reply_timeout`: on a faulty link the request or its reply may be lost, and each of these
+//   requests may be repeated without harm. A late reply to an earlier attempt counts.
+// * Configuration goes in short messages (docs/protocol.md §11): set_config() sends the image in
+//   kConfigParts parts, each ACKed, then COMMIT_CONFIG with the image's CRC, answered by the
+//   check result and the CRC of the configuration the board then runs (compared with ours).
+//   get_status() reads the STATUS record in two halves.
 //   A NAK is not retried: it is the board's answer (SessionError kind Refused, naming it).
 //   FRAMEs and other messages that arrive while waiting are queued for receive(), never lost.
 // * A vanished link (TransportClosed) becomes SessionError kind Closed, naming the port.
@@ -111,8 +116,9 @@ class Session {
   void set_reply_policy(std::chrono::milliseconds reply_timeout, int retries);
 
   proto::ConfigMsg get_config();
-  // Throws SessionError Refused if the board's check rejects it (naming the check code).
-  proto::ConfigMsg set_config(const proto::DeviceConfig& config);
+  // Throws SessionError Refused if the board's check rejects it (naming the check code) or if
+  // the board reports another configuration CRC than the one sent.
+  proto::ConfigResultMsg set_config(const proto::DeviceConfig& config);
   void save_config();
   void set_mode(uint8_t mode, bool reset_counters);
   proto::StatusMsg get_status();
@@ -145,6 +151,7 @@ class Session {
   // Reads bytes for up to `timeout`, decoding into the queue; true if a message was queued.
   bool pump(std::chrono::milliseconds timeout);
   // Sends with `resend` until `accept` takes a queued message (which is then removed).
+  // `accept` is asked with the seq of every attempt so far (a late reply counts).
   Message request(const std::function<uint16_t()>& resend,
                   const std::function<bool(const Message&, uint16_t seq)>& accept,
                   const char* what);
@@ -161,6 +168,36 @@ class Session {
   int retries_ = 3;
   std::chrono::steady_clock::time_point t0_;
 };
+
+// ---------------------------------------------------------------------------------------------
+// What a run asks of a faulty link (docs/protocol.md §11). Every exchange of the handshake and of
+// a set's configuration is a request and its reply, both of which must arrive intact: with each
+// byte damaged independently with probability p, a round trip of w wire bytes survives with
+// (1 - p)^w, and a request given `attempts` tries fails with (1 - (1 - p)^w)^attempts.
+// ---------------------------------------------------------------------------------------------
+struct LinkExchange {
+  std::string what;   // "SET_CONFIG part"
+  unsigned bytes;     // request + reply on the wire
+  unsigned attempts;  // tries before the run fails
+  unsigned count;     // how many a run makes
+};
+
+// Reply policy with fault injection (hypercube hil --inject-faults), and the bound it is chosen
+// for: the handshake and one set's configuration and status fail together with probability
+// below kConfigFailureBound at every accepted rate.
+constexpr std::chrono::milliseconds kFaultReplyTimeout{300};
+constexpr int kFaultRetries = 40;
+constexpr double kConfigFailureBound = 1e-6;
+
+// HELLOs handshake() sends before it gives up with this timing.
+unsigned hello_attempts(const HandshakeTiming& timing);
+// The handshake and the requests of one set as harness.cpp and analog.cpp make them (SET_MODE
+// idle with reset, set_config, SET_MODE for the run, SET_MODE idle, get_status).
+std::vector<LinkExchange> run_exchanges(const HandshakeTiming& timing, int retries);
+// Probability that at least one exchange fails at per-byte fault rate p (union bound: the sum).
+double config_failure_probability(double p, const std::vector<LinkExchange>& exchanges);
+// The highest p whose failure probability stays below `bound` (bisection to 1e-6).
+double max_fault_rate(const std::vector<LinkExchange>& exchanges, double bound);
 
 }  // namespace hc::hil
 

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -68,15 +69,68 @@ std::string now_iso() {
   return buf;
 }
 
+// docs/protocol.md §7: the handshake's waits for this board. Nothing resets the virtual board on
+// open without --bootloader, so there is no bootloader to wait out: HELLO every 250 ms until the
+// timeout (44 tries in 11 s, what lets the handshake through a faulty link).
+hil::HandshakeTiming handshake_timing(const HilOpts& o) {
+  hil::HandshakeTiming t;
+  t.timeout = std::chrono::seconds(o.handshake_timeout_s);
+  if (!o.vboard_elf.empty() && !o.bootloader) {
+    t.boot_wait = std::chrono::milliseconds(0);
+    t.hello_burst = t.timeout;
+  }
+  // A serial port's transport pulsed DTR and waited for the bootloader already; a pty (a
+  // virtual board started by `hypercube vboard`, maybe resetting on open) gets §7's wait.
+  if (o.vboard_elf.empty() && hil::transport_kind_for(o.port) == hil::TransportKind::Serial)
+    t.boot_wait = std::chrono::milliseconds(0);
+  return t;
+}
+
+// --inject-faults must leave the run's configuration a chance of failing below
+// hil::kConfigFailureBound (docs/protocol.md §11).
+void check_fault_rate(double rate, const hil::HandshakeTiming& timing) {
+  if (!(rate >= 0 && rate <= 1))
+    throw std::invalid_argument("--inject-faults " + std::to_string(rate) +
+                                ": a per-byte probability in [0, 1]");
+  if (rate == 0) return;
+  const auto ex = hil::run_exchanges(timing, hil::kFaultRetries);
+  const double limit = hil::max_fault_rate(ex, hil::kConfigFailureBound);
+  if (rate <= limit) return;
+  unsigned largest = 0, requests = 0;
+  for (const auto& e : ex) {
+    if (e.what == "HELLO") continue;
+    largest = std::max(largest, e.bytes);
+    requests += e.count;
+  }
+  char buf[640];
+  std::snprintf(buf, sizeof buf,
+                "--inject-faults %g: above %.4f, the highest per-byte fault rate at which the "
+                "handshake (%u HELLOs of %u bytes with their replies) and a set's %u requests "
+                "(up to %u bytes with their replies, %d attempts each) all get through with "
+                "probability above 1 - %g; at %g they fail with probability %.2g (docs/protocol.md "
+                "§11)%s",
+                rate, limit, ex.front().attempts, ex.front().bytes, requests, largest,
+                hil::kFaultRetries + 1, hil::kConfigFailureBound, rate,
+                std::min(1.0, hil::config_failure_probability(rate, ex)),
+                timing.hello_burst < timing.timeout
+                    ? "; this handshake sends its HELLOs in bursts around the bootloader's wait: a "
+                      "longer --handshake-timeout gives it more"
+                    : "");
+  throw std::invalid_argument(buf);
+}
+
 int run_hil(const HilOpts& o) {
   const hil::HilMode mode = parse_mode(o.mode);
   if (mode == hil::HilMode::Analog && o.vboard_elf.empty())
     throw std::invalid_argument(
         "--mode analog injects millivolts into the ADC pins of the virtual board: it needs "
         "--vboard FW.elf (a real board's ADC is driven by the real demodulator)");
-  if (o.inject_faults < 0 || o.inject_faults > 0.5)
-    throw std::invalid_argument("--inject-faults " + std::to_string(o.inject_faults) +
-                                ": a per-byte probability in [0, 0.5]");
+  hil::HandshakeTiming timing = handshake_timing(o);
+  check_fault_rate(o.inject_faults, timing);
+  // --fault-seed 0: a seed drawn for this run, printed and recorded so that it can be re-run.
+  const uint64_t fault_seed =
+      o.fault_seed != 0 ? o.fault_seed
+                        : (uint64_t{std::random_device{}()} << 32 | std::random_device{}()) | 1u;
   // Every set first: bad input is exit 2 before the board is touched.
   std::vector<hil::Stimulus> stimuli;
   for (const std::string& dir : o.sets) stimuli.push_back(hil::load_stimulus(dir));
@@ -87,13 +141,11 @@ int run_hil(const HilOpts& o) {
                          {"cycles_budget", o.cycles_budget},
                          {"period_tolerance_pct", o.period_tolerance_pct}};
   if (o.inject_faults > 0)
-    info["fault_injection"] = {{"p_flip_per_byte", o.inject_faults}, {"seed", o.fault_seed}};
+    info["fault_injection"] = {{"p_flip_per_byte", o.inject_faults}, {"seed", fault_seed}};
 
   std::unique_ptr<hil::VBoard> board;
   std::unique_ptr<hil::Transport> link;
   std::string where;
-  hil::HandshakeTiming timing;
-  timing.timeout = std::chrono::seconds(o.handshake_timeout_s);
   if (!o.vboard_elf.empty()) {
     hil::VBoard::set_simavr_log_level(1);
     hil::VBoardConfig c;
@@ -114,17 +166,12 @@ int run_hil(const HilOpts& o) {
     board->start();
     link = std::make_unique<hil::PtyTransport>(board->port_path(), proto::kBaudRate);
     where = "virtual board " + board->pty_path();
-    if (!o.bootloader) timing.boot_wait = std::chrono::milliseconds(0);  // no reset on open
     info["board"] = {{"kind", "virtual"}, {"elf", o.vboard_elf}, {"pty", board->pty_path()}};
   } else {
     hil::SerialOptions so;
     so.baud = proto::kBaudRate;
     link = hil::open_transport(o.port, so);
     where = o.port;
-    // A serial port's transport pulsed DTR and waited for the bootloader already; a pty (a
-    // virtual board started by `hypercube vboard`, maybe resetting on open) gets §7's wait.
-    if (hil::transport_kind_for(o.port) == hil::TransportKind::Serial)
-      timing.boot_wait = std::chrono::milliseconds(0);
     info["board"] = {
         {"kind", hil::transport_kind_for(o.port) == hil::TransportKind::Serial ? "serial" : "pty"},
         {"port", o.port}};
@@ -132,7 +179,7 @@ int run_hil(const HilOpts& o) {
   hil::FaultTransport* faults = nullptr;
   if (o.inject_faults > 0) {
     hil::FaultConfig fc;
-    fc.seed = o.fault_seed;
+    fc.seed = fault_seed;
     fc.p_flip = o.inject_faults;
     auto ft = std::make_unique<hil::FaultTransport>(std::move(link), fc);
     faults = ft.get();
@@ -141,7 +188,12 @@ int run_hil(const HilOpts& o) {
   // The board is there (or its port opened): from here on the run leaves a record.
   std::filesystem::create_directories(o.out);
   hil::Session session(*link, where);
-  if (faults) session.set_reply_policy(std::chrono::milliseconds(300), 20);
+  if (faults) {
+    session.set_reply_policy(hil::kFaultReplyTimeout, hil::kFaultRetries);
+    if (!o.quiet || o.fault_seed == 0)  // a drawn seed is printed even with -q: it re-runs the run
+      std::fprintf(stderr, "hil: injecting faults into %g of the link's bytes, seed %llu\n",
+                   o.inject_faults, static_cast<unsigned long long>(fault_seed));
+  }
 
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
@@ -211,7 +263,7 @@ int run_hil(const HilOpts& o) {
       r.link.faults_injected = faults->events().size();
       r.notes.push_back("fault injection: " + std::to_string(faults->events().size()) +
                         " bytes corrupted so far (p = " + std::to_string(o.inject_faults) +
-                        " per byte, both directions, seed " + std::to_string(o.fault_seed) + ")");
+                        " per byte, both directions, seed " + std::to_string(fault_seed) + ")");
     }
     log.close();
     if (!o.quiet)
@@ -273,7 +325,8 @@ const CommandRegistrar kHil(60, [](CLI::App& app) {
   sub->add_option("--inject-faults", o->inject_faults,
                   "flip one bit in this fraction of the link's bytes, both directions (tests the "
                   "link accounting; e.g. 0.01)");
-  sub->add_option("--fault-seed", o->fault_seed, "seed of the injected faults (default 1)");
+  sub->add_option("--fault-seed", o->fault_seed,
+                  "seed of the injected faults (default 1; 0: draw one, printed and recorded)");
   sub->add_flag("--bootloader", o->bootloader,
                 "virtual board: load the Mega's stk500v2 bootloader and reset on open (the "
                 "handshake then waits for it, as on a real Mega)");

@@ -10,6 +10,8 @@ BoardApp::BoardApp(const Hal& hal, ConfigStore* store)
       store_(store),
       rx_(proto::kSideBoard),
       cfg_(proto::default_device_config()),
+      staged_parts_(0),
+      active_crc_(0),
       tx_seq_(0),
       mode_(proto::kModeIdle),
       eeprom_status_(proto::kEepromBlank),
@@ -32,6 +34,8 @@ BoardApp::BoardApp(const Hal& hal, ConfigStore* store)
 
 void BoardApp::begin() {
   eeprom_status_ = store_->load(&cfg_);
+  proto::put_device_config(cfg_, staged_);
+  active_crc_ = proto::crc16(staged_, proto::kDeviceConfigLen);
   on_defaults_ = eeprom_status_ != proto::kEepromOk;
   set_mode(cfg_.boot_mode, true);
 }
@@ -143,7 +147,7 @@ void BoardApp::send_hello(uint32_t nonce) {
   emit(proto::encode_hello_resp(h, tx_seq_, tx_, sizeof tx_));
 }
 
-void BoardApp::send_status() {
+void BoardApp::send_status(uint8_t part) {
   const proto::RxCounters& c = rx_.counters();
   proto::StatusMsg s;
   s.uptime_ms = hal_.millis();
@@ -166,7 +170,52 @@ void BoardApp::send_status() {
   s.tx_drops = hal_.tx_drops();
   s.rx_overruns = rx_overruns_;
   s.heading_ignored = heading_ignored_;
-  emit(proto::encode_status(s, tx_seq_, tx_, sizeof tx_));
+  uint8_t record[proto::kStatusRecordLen];
+  proto::put_status_record(s, record);
+  proto::StatusPart sp;
+  sp.ref_seq = rx_.seq();
+  sp.part = part;
+  const uint8_t* half = record + part * proto::kStatusPartBytes;
+  for (uint8_t i = 0; i < proto::kStatusPartBytes; ++i) sp.bytes[i] = half[i];
+  emit(proto::encode_status(sp, tx_seq_, tx_, sizeof tx_));
+}
+
+void BoardApp::on_set_config() {
+  proto::SetConfigPart m;
+  if (!proto::parse_set_config(rx_.payload(), rx_.payload_len(), &m)) return;  // length checked
+  if (m.part >= proto::kConfigParts) {
+    send_nak(proto::msg::kSetConfig, rx_.seq(), proto::kNakBadValue, 0);
+    return;
+  }
+  uint8_t* d = staged_ + m.part * proto::kConfigPartBytes;
+  for (uint8_t i = 0; i < proto::kConfigPartBytes; ++i) d[i] = m.bytes[i];
+  staged_parts_ = static_cast<uint8_t>(staged_parts_ | (1u << m.part));
+  send_ack();
+}
+
+// Idempotent: a COMMIT_CONFIG sent again (its reply lost) finds the same staged image and gives
+// the same reply.
+void BoardApp::on_commit_config() {
+  proto::CommitConfigMsg m;
+  if (!proto::parse_commit_config(rx_.payload(), rx_.payload_len(), &m)) return;
+  if (proto::crc16(staged_, proto::kDeviceConfigLen) != m.crc) {
+    send_nak(proto::msg::kCommitConfig, rx_.seq(), proto::kNakConfigCrc, staged_parts_);
+    return;
+  }
+  proto::DeviceConfig c;
+  proto::read_device_config(staged_, &c);
+  proto::ConfigResultMsg r;
+  r.ref_seq = rx_.seq();
+  r.first_bad = 0;
+  r.result = proto::check_device_config(c, &r.first_bad);
+  if (r.result == kCheckOk) {
+    cfg_ = c;
+    active_crc_ = m.crc;   // put_device_config(read_device_config(x)) == x for every image
+    on_defaults_ = false;  // the host's configuration, whatever the EEPROM held
+  }
+  staged_parts_ = 0;
+  r.crc = active_crc_;
+  emit(proto::encode_config_result(r, tx_seq_, tx_, sizeof tx_));
 }
 
 void BoardApp::set_mode(uint8_t mode, bool reset) {
@@ -201,22 +250,15 @@ void BoardApp::handle() {
       send_config(r, bad);
       break;
     }
-    case proto::msg::kSetConfig: {
-      if (timer_mode) {
+    case proto::msg::kSetConfig:
+    case proto::msg::kCommitConfig:
+      if (timer_mode)
         send_nak(type, rx_.seq(), proto::kNakWrongMode, mode_);
-        break;
-      }
-      proto::DeviceConfig c;
-      if (!proto::parse_set_config(p, n, &c)) break;  // the decoder checked the length
-      uint8_t bad = 0;
-      const uint8_t r = proto::check_device_config(c, &bad);
-      if (r == kCheckOk) {
-        cfg_ = c;
-        on_defaults_ = false;  // the host's configuration, whatever the EEPROM held
-      }
-      send_config(r, bad);
+      else if (type == proto::msg::kSetConfig)
+        on_set_config();
+      else
+        on_commit_config();
       break;
-    }
     case proto::msg::kSaveConfig:
       if (timer_mode) {
         send_nak(type, rx_.seq(), proto::kNakWrongMode, mode_);
@@ -250,9 +292,15 @@ void BoardApp::handle() {
         heading_ignored_pending_ = true;
       break;
     }
-    case proto::msg::kGetStatus:
-      send_status();
+    case proto::msg::kGetStatus: {
+      proto::GetStatusMsg g;
+      if (!proto::parse_get_status(p, n, &g)) break;
+      if (g.part >= proto::kStatusParts)
+        send_nak(type, rx_.seq(), proto::kNakBadValue, 0);
+      else
+        send_status(g.part);
       break;
+    }
     default:
       break;  // the decoder only delivers the board's types
   }

@@ -14,9 +14,11 @@
 //    queued and no block came for kRealtimePrefillTimeoutUs (a short run); a frame that begins
 //    with the FIFO empty is sent with kFrameUnderrun and counted, never hidden.
 //  * HIL lockstep: each SAMPLES block is processed at once and answered with its FRAME.
-// SET_CONFIG and SAVE_CONFIG are refused (NAK kNakWrongMode) while the slot timer runs (live,
-// real-time): the schedule reads the channel map, and an EEPROM write (up to 0.4 s) would cost
-// frames.
+// Configuration: SET_CONFIG parts are staged in an image buffer (which starts as the image of
+// the configuration in effect), COMMIT_CONFIG applies it if its CRC is the host's and the check
+// passes, so a configuration is never half applied. SET_CONFIG, COMMIT_CONFIG and SAVE_CONFIG are
+// refused (NAK kNakWrongMode) while the slot timer runs (live, real-time): the schedule reads the
+// channel map, and an EEPROM write (up to 0.4 s) would cost frames.
 #ifndef HC_FIRMWARE_APP_BOARD_APP_HPP
 #define HC_FIRMWARE_APP_BOARD_APP_HPP
 
@@ -79,8 +81,10 @@ class BoardApp {
   void send_ack();
   void send_nak(uint8_t type, uint16_t seq, uint8_t reason, uint8_t detail);
   void send_config(uint8_t result, uint8_t first_bad);
+  void on_set_config();
+  void on_commit_config();
   void send_hello(uint32_t nonce);
-  void send_status();
+  void send_status(uint8_t part);
   bool emit(uint16_t n);
   void on_samples();
   void reset_counters();
@@ -93,6 +97,9 @@ class BoardApp {
   ConfigStore* store_;
   proto::Decoder rx_;
   proto::DeviceConfig cfg_;
+  uint8_t staged_[proto::kDeviceConfigLen];  // SET_CONFIG parts, until COMMIT_CONFIG
+  uint8_t staged_parts_;                     // bit i: part i staged since the last commit
+  uint16_t active_crc_;                      // crc16 of cfg_'s image (CONFIG_RESULT)
   BlockFifo fifo_;
   proto::SeqGapCounter<uint32_t> block_gaps_;
   uint8_t tx_[proto::kMaxWireFrame];

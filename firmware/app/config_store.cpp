@@ -6,23 +6,6 @@ namespace fw {
 const uint8_t ConfigStore::kNoSlot;
 
 namespace {
-void put32(uint8_t*& p, uint32_t v) {
-  for (uint8_t i = 0; i < 4; ++i) {
-    *p++ = static_cast<uint8_t>(v & 0xFFu);
-    v >>= 8;
-  }
-}
-void put16(uint8_t*& p, uint16_t v) {
-  *p++ = static_cast<uint8_t>(v & 0xFFu);
-  *p++ = static_cast<uint8_t>(v >> 8);
-}
-void put_axis(uint8_t*& p, const AxisCoeffs& a) {
-  put32(p, proto::i32_bits(a.a1));
-  put32(p, proto::i32_bits(a.a2));
-  put32(p, proto::i32_bits(a.a3));
-  put32(p, proto::i32_bits(a.a4));
-  put32(p, proto::i32_bits(a.b));
-}
 // Worse problems win when both slots are bad: the report names the most telling one.
 uint8_t severity(uint8_t status) {
   switch (status) {
@@ -37,24 +20,6 @@ uint8_t severity(uint8_t status) {
   }
 }
 }  // namespace
-
-void encode_device_config(const proto::DeviceConfig& c, uint8_t* out) {
-  uint8_t* p = out;
-  for (uint8_t k = 0; k < kCarriers; ++k) {
-    put_axis(p, c.pipeline.cal[k].phi);
-    put_axis(p, c.pipeline.cal[k].psi);
-  }
-  put32(p, proto::i32_bits(c.pipeline.z_um));
-  put16(p, c.pipeline.min_sum);
-  put16(p, c.pipeline.sat_code);
-  *p++ = c.pipeline.expected_count;
-  *p++ = c.boot_mode;
-  for (uint8_t i = 0; i < kChannels; ++i) *p++ = c.adc_input[i];
-  for (uint8_t k = 0; k < kCarriers; ++k) *p++ = c.lock_pin[k];
-  *p++ = c.lock_active_high;
-  *p++ = c.heading_source;
-  put32(p, c.heading_fixed_turns);
-}
 
 uint8_t ConfigStore::read_slot(uint8_t slot, uint8_t* seq, proto::DeviceConfig* c) {
   const uint16_t base = static_cast<uint16_t>(slot * kSlotStride);
@@ -116,7 +81,7 @@ bool ConfigStore::save(const proto::DeviceConfig& c) {
   img[2] = kConfigFormatVersion;
   img[3] = seq;
   img[4] = proto::kDeviceConfigLen;
-  encode_device_config(c, img + kImageHeader);
+  proto::put_device_config(c, img + kImageHeader);
   const uint16_t n = static_cast<uint16_t>(kImageSize - 2u);
   const uint16_t crc = proto::crc16(img, n);
   img[n] = static_cast<uint8_t>(crc & 0xFFu);

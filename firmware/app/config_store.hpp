@@ -10,7 +10,7 @@
 //   2    format version   kConfigFormatVersion
 //   3    sequence         uint8, +1 per save (mod 256)
 //   4    payload length   proto::kDeviceConfigLen (104)
-//   5    payload          the DeviceConfig exactly as in SET_CONFIG (docs/protocol.md)
+//   5    payload          the DeviceConfig image (proto::put_device_config, docs/protocol.md)
 //   109  CRC-16           CRC-16/CCITT-FALSE (firmware/core/crc16.hpp) of bytes 0 .. 108
 // save() writes the slot that does not hold the current image: first it spoils that slot's CRC,
 // then writes the body, then the CRC, so an interrupted write is never taken for valid. load()
@@ -33,9 +33,6 @@ static const uint8_t kConfigFormatVersion = 1;
 static const uint16_t kSlotStride = 128;
 static const uint8_t kImageHeader = 5;
 static const uint16_t kImageSize = kImageHeader + proto::kDeviceConfigLen + 2;  // 111
-
-// DeviceConfig to its 104 payload bytes (the inverse of proto::read_device_config).
-void encode_device_config(const proto::DeviceConfig& c, uint8_t* out);
 
 class ConfigStore {
  public:

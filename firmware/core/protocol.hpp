@@ -18,7 +18,7 @@
 // * seq: each side numbers every message it sends, 0, 1, 2, ... modulo 2^16, independently of
 //   the other side; the receiver counts the messages it missed (SeqGapCounter). The board's
 //   first message after a reset has seq 0.
-// * Types: host -> board 0x01..0x08, board -> host 0x81..0x86 (namespace msg). Every layout is
+// * Types: host -> board 0x01..0x09, board -> host 0x81..0x87 (namespace msg). Every layout is
 //   fixed except SAMPLES, whose length follows from its count field; its ADC codes are packed
 //   10 bits each into a little-endian bit stream (code i = bits 10i..10i+9; 60 codes: 75 bytes). A
 //   frame is dropped and counted (RxCounters) if it is truncated, too short for type + seq + crc,
@@ -27,9 +27,12 @@
 //
 // Behaviour the board implements (docs/protocol.md §6)
 // ----------------------------------------------------
-// HELLO -> HELLO_RESP (echoing the nonce); GET_CONFIG / SET_CONFIG -> CONFIG (check result and
-// the configuration in effect; a rejected SET_CONFIG changes nothing); SAVE_CONFIG -> ACK once
-// the EEPROM write is verified (or NAK); SET_MODE -> ACK (or NAK); GET_STATUS -> STATUS;
+// HELLO -> HELLO_RESP (echoing the nonce); GET_CONFIG -> CONFIG (check result and the whole
+// configuration in effect); SET_CONFIG (one of kConfigParts parts of the configuration image,
+// staged) -> ACK; COMMIT_CONFIG (the image's CRC) -> CONFIG_RESULT (check result and the CRC of
+// the configuration in effect; a rejected one changes nothing) or NAK kNakConfigCrc if the staged
+// image is not the one the host means; SAVE_CONFIG -> ACK once the EEPROM write is verified (or
+// NAK); SET_MODE -> ACK (or NAK); GET_STATUS (part) -> STATUS (that half of the counters);
 // SAMPLES -> one FRAME per block (lockstep) or FIFO (real time), NAK only on refusal; HEADING:
 // no reply. A request the board cannot honour gets NAK(reason, type and seq of the request).
 // FRAME: one per 100 Hz frame in live and HIL real-time mode, one per block in lockstep mode.
@@ -64,7 +67,7 @@ namespace hc {
 namespace proto {
 
 // Bumped on any change of a layout or of a message's meaning.
-static const uint16_t kProtocolVersion = 2;
+static const uint16_t kProtocolVersion = 3;
 
 static const uint32_t kBaudRate = 500000;
 static const uint8_t kHeaderBytes = 3;  // type, seq
@@ -101,20 +104,22 @@ inline uint32_t hello_nonce(uint32_t counter) {
 
 // Message types. Host -> board: 0x01..0x7F; board -> host: 0x81..0xFF.
 namespace msg {
-static const uint8_t kHello = 0x01;       // HelloReq
-static const uint8_t kGetConfig = 0x02;   // empty
-static const uint8_t kSetConfig = 0x03;   // DeviceConfig
-static const uint8_t kSaveConfig = 0x04;  // empty
-static const uint8_t kSetMode = 0x05;     // SetModeMsg
-static const uint8_t kSamples = 0x06;     // SamplesMsg
-static const uint8_t kHeading = 0x07;     // HeadingMsg
-static const uint8_t kGetStatus = 0x08;   // empty
-static const uint8_t kHelloResp = 0x81;   // HelloResp
-static const uint8_t kConfig = 0x82;      // ConfigMsg
-static const uint8_t kAck = 0x83;         // AckMsg
-static const uint8_t kNak = 0x84;         // NakMsg
-static const uint8_t kStatus = 0x85;      // StatusMsg
-static const uint8_t kFrame = 0x86;       // FrameMsg
+static const uint8_t kHello = 0x01;         // HelloReq
+static const uint8_t kGetConfig = 0x02;     // empty
+static const uint8_t kSetConfig = 0x03;     // SetConfigPart
+static const uint8_t kSaveConfig = 0x04;    // empty
+static const uint8_t kSetMode = 0x05;       // SetModeMsg
+static const uint8_t kSamples = 0x06;       // SamplesMsg
+static const uint8_t kHeading = 0x07;       // HeadingMsg
+static const uint8_t kGetStatus = 0x08;     // GetStatusMsg
+static const uint8_t kCommitConfig = 0x09;  // CommitConfigMsg
+static const uint8_t kHelloResp = 0x81;     // HelloResp
+static const uint8_t kConfig = 0x82;        // ConfigMsg
+static const uint8_t kAck = 0x83;           // AckMsg
+static const uint8_t kNak = 0x84;           // NakMsg
+static const uint8_t kStatus = 0x85;        // StatusPart (of the StatusMsg record)
+static const uint8_t kFrame = 0x86;         // FrameMsg
+static const uint8_t kConfigResult = 0x87;  // ConfigResultMsg
 }  // namespace msg
 
 // Fixed payload lengths (SAMPLES: samples_payload_len(count)).
@@ -126,7 +131,19 @@ static const uint8_t kSetModeLen = 2;
 static const uint8_t kHeadingLen = 4;
 static const uint8_t kAckLen = 3;
 static const uint8_t kNakLen = 5;
-static const uint8_t kStatusLen = 72;
+// Configuration upload (docs/protocol.md §5, §11): the 104-byte image in kConfigParts parts of
+// kConfigPartBytes, each a short request with a short ACK, so that each survives byte faults.
+static const uint8_t kConfigParts = 4;
+static const uint8_t kConfigPartBytes = kDeviceConfigLen / kConfigParts;  // 26
+static const uint8_t kSetConfigLen = 1 + kConfigPartBytes;                // 27
+static const uint8_t kCommitConfigLen = 2;
+static const uint8_t kConfigResultLen = 6;
+// STATUS: a 72-byte record of counters, read in kStatusParts halves.
+static const uint8_t kStatusRecordLen = 72;
+static const uint8_t kStatusParts = 2;
+static const uint8_t kStatusPartBytes = kStatusRecordLen / kStatusParts;  // 36
+static const uint8_t kGetStatusLen = 1;
+static const uint8_t kStatusLen = 3 + kStatusPartBytes;  // 39
 static const uint8_t kFrameLen = 66;
 
 // Which side a Decoder receives for: the board accepts host -> board types and vice versa.
@@ -165,6 +182,9 @@ static const uint8_t kNakBadBlock = 7;     // SAMPLES count does not match the s
 // more than lockstep_window() blocks in flight): ref_type 0, ref_seq 0 (the lost message's are
 // unknown), detail = bytes lost since the last such NAK, saturated at 255.
 static const uint8_t kNakRxOverrun = 8;
+// COMMIT_CONFIG's CRC is not the staged image's (a part missing, e.g. after a reset): nothing
+// changed; detail = the parts staged since the last commit (bit i: part i).
+static const uint8_t kNakConfigCrc = 9;
 
 // FRAME frame_flags (per frame; per-carrier flags are fw::kFlag*).
 static const uint8_t kFrameUnderrun = 0x01;   // real time: the FIFO ran dry during this frame
@@ -227,6 +247,22 @@ struct ConfigMsg {      // board -> host: reply to GET_CONFIG and SET_CONFIG
   DeviceConfig config;  // the configuration in effect after the request
 };
 
+struct SetConfigPart {  // host -> board: bytes [26 part, 26 part + 26) of the image
+  uint8_t part;         // 0 .. kConfigParts - 1
+  uint8_t bytes[kConfigPartBytes];
+};
+
+struct CommitConfigMsg {  // host -> board: apply the staged image if its CRC is this one
+  uint16_t crc;           // crc16 of the 104-byte image (put_device_config)
+};
+
+struct ConfigResultMsg {  // board -> host: reply to COMMIT_CONFIG
+  uint16_t ref_seq;       // the COMMIT_CONFIG's seq
+  uint8_t result;         // check_device_config's code for the staged image
+  uint8_t first_bad;      // its first_bad
+  uint16_t crc;           // crc16 of the image of the configuration in effect after the commit
+};
+
 struct SetModeMsg {
   uint8_t mode;   // kMode*
   uint8_t flags;  // kSetModeReset*
@@ -278,6 +314,16 @@ struct StatusMsg {  // counters are saturating, never wrap
   uint32_t heading_ignored;  // frames whose host heading differed from the fixed one used
 };
 
+struct GetStatusMsg {
+  uint8_t part;  // 0: record bytes 0..35, 1: bytes 36..71
+};
+
+struct StatusPart {  // board -> host: one half of the STATUS record
+  uint16_t ref_seq;  // the GET_STATUS's seq
+  uint8_t part;
+  uint8_t bytes[kStatusPartBytes];
+};
+
 struct CarrierResult {
   uint8_t flags;  // fw::kFlag*
   int32_t s_phi_q29, s_psi_q29;
@@ -322,6 +368,73 @@ inline uint16_t sat_u16(uint32_t v) {
 }
 inline void sat_inc(uint32_t* c) {
   if (*c != UINT32_C(0xFFFFFFFF)) *c = *c + 1u;
+}
+
+// Little-endian stores by pointer (encode_frame's direct path, the raw images below).
+inline uint8_t* put_u8(uint8_t* p, uint8_t v) {
+  *p = v;
+  return p + 1;
+}
+inline uint8_t* put_u16(uint8_t* p, uint16_t v) {
+  p[0] = static_cast<uint8_t>(v & 0xFFu);
+  p[1] = static_cast<uint8_t>(v >> 8);
+  return p + 2;
+}
+inline uint8_t* put_u32(uint8_t* p, uint32_t v) {
+  p[0] = static_cast<uint8_t>(v & 0xFFu);
+  p[1] = static_cast<uint8_t>((v >> 8) & 0xFFu);
+  p[2] = static_cast<uint8_t>((v >> 16) & 0xFFu);
+  p[3] = static_cast<uint8_t>(v >> 24);
+  return p + 4;
+}
+
+// The configuration image: the 104 bytes of docs/protocol.md §5 (SET_CONFIG parts, CONFIG, the
+// EEPROM image's body). The inverse of read_device_config.
+inline void put_device_config(const DeviceConfig& c, uint8_t* p) {
+  for (uint8_t k = 0; k < fw::kCarriers; ++k) {
+    const fw::AxisCoeffs* ax[2] = {&c.pipeline.cal[k].phi, &c.pipeline.cal[k].psi};
+    for (uint8_t a = 0; a < 2; ++a) {
+      p = put_u32(p, i32_bits(ax[a]->a1));
+      p = put_u32(p, i32_bits(ax[a]->a2));
+      p = put_u32(p, i32_bits(ax[a]->a3));
+      p = put_u32(p, i32_bits(ax[a]->a4));
+      p = put_u32(p, i32_bits(ax[a]->b));
+    }
+  }
+  p = put_u32(p, i32_bits(c.pipeline.z_um));
+  p = put_u16(p, c.pipeline.min_sum);
+  p = put_u16(p, c.pipeline.sat_code);
+  p = put_u8(p, c.pipeline.expected_count);
+  p = put_u8(p, c.boot_mode);
+  for (uint8_t i = 0; i < fw::kChannels; ++i) p = put_u8(p, c.adc_input[i]);
+  for (uint8_t k = 0; k < fw::kCarriers; ++k) p = put_u8(p, c.lock_pin[k]);
+  p = put_u8(p, c.lock_active_high);
+  p = put_u8(p, c.heading_source);
+  put_u32(p, c.heading_fixed_turns);
+}
+
+// The STATUS record: the 72 bytes of docs/protocol.md §5, sent in two halves.
+inline void put_status_record(const StatusMsg& m, uint8_t* p) {
+  p = put_u32(p, m.uptime_ms);
+  p = put_u8(p, m.mode);
+  p = put_u8(p, m.eeprom_status);
+  p = put_u16(p, m.fifo_level);
+  p = put_u32(p, m.frames_sent);
+  p = put_u32(p, m.blocks_received);
+  p = put_u32(p, m.max_cycles);
+  p = put_u32(p, m.rx_ok);
+  p = put_u32(p, m.rx_crc);
+  p = put_u32(p, m.rx_truncated);
+  p = put_u32(p, m.rx_malformed);
+  p = put_u32(p, m.rx_oversized);
+  p = put_u32(p, m.rx_unknown_type);
+  p = put_u32(p, m.rx_bad_length);
+  p = put_u32(p, m.block_gaps);
+  p = put_u32(p, m.fifo_underruns);
+  p = put_u32(p, m.fifo_overflows);
+  p = put_u32(p, m.tx_drops);
+  p = put_u32(p, m.rx_overruns);
+  put_u32(p, m.heading_ignored);
 }
 
 // SAMPLES payload length for count codes: 10 + ceil(10 count / 8).
@@ -425,6 +538,16 @@ class FrameWriter {
   void bytes(const uint8_t* p, uint8_t n) {
     for (uint8_t i = 0; i < n; ++i) u8(p[i]);
   }
+  // n bytes to be filled in place, or 0 if they do not fit (finish() then returns 0).
+  uint8_t* reserve(uint8_t n) {
+    if (cap_ < n || pos_ > cap_ - n) {
+      ok_ = false;
+      return 0;
+    }
+    uint8_t* d = out_ + pos_;
+    pos_ = static_cast<uint16_t>(pos_ + n);
+    return d;
+  }
   void fail() { ok_ = false; }
   // Appends the CRC, COBS-encodes, adds the trailing 0x00; the frame's length or 0 (a field did
   // not fit, no room for the CRC and the delimiter, or the message exceeds kMaxMessage).
@@ -472,29 +595,11 @@ class FrameWriter {
 };
 
 inline void write_device_config(FrameWriter& w, const DeviceConfig& c) {
-  for (uint8_t k = 0; k < fw::kCarriers; ++k) {
-    const fw::AxisCoeffs* ax[2] = {&c.pipeline.cal[k].phi, &c.pipeline.cal[k].psi};
-    for (uint8_t a = 0; a < 2; ++a) {
-      w.i32(ax[a]->a1);
-      w.i32(ax[a]->a2);
-      w.i32(ax[a]->a3);
-      w.i32(ax[a]->a4);
-      w.i32(ax[a]->b);
-    }
-  }
-  w.i32(c.pipeline.z_um);
-  w.u16(c.pipeline.min_sum);
-  w.u16(c.pipeline.sat_code);
-  w.u8(c.pipeline.expected_count);
-  w.u8(c.boot_mode);
-  w.bytes(c.adc_input, fw::kChannels);
-  w.bytes(c.lock_pin, fw::kCarriers);
-  w.u8(c.lock_active_high);
-  w.u8(c.heading_source);
-  w.u32(c.heading_fixed_turns);
+  uint8_t* d = w.reserve(kDeviceConfigLen);
+  if (d) put_device_config(c, d);
 }
 
-// A message without payload (GET_CONFIG, SAVE_CONFIG, GET_STATUS).
+// A message without payload (GET_CONFIG, SAVE_CONFIG).
 inline uint16_t encode_empty(uint8_t type, uint16_t seq, uint8_t* out, uint16_t cap) {
   FrameWriter w(out, cap, type, seq);
   return w.finish();
@@ -523,9 +628,28 @@ inline uint16_t encode_hello_resp(const HelloResp& m, uint16_t seq, uint8_t* out
   return w.finish();
 }
 
-inline uint16_t encode_set_config(const DeviceConfig& c, uint16_t seq, uint8_t* out, uint16_t cap) {
+inline uint16_t encode_set_config(const SetConfigPart& m, uint16_t seq, uint8_t* out,
+                                  uint16_t cap) {
   FrameWriter w(out, cap, msg::kSetConfig, seq);
-  write_device_config(w, c);
+  w.u8(m.part);
+  w.bytes(m.bytes, kConfigPartBytes);
+  return w.finish();
+}
+
+inline uint16_t encode_commit_config(const CommitConfigMsg& m, uint16_t seq, uint8_t* out,
+                                     uint16_t cap) {
+  FrameWriter w(out, cap, msg::kCommitConfig, seq);
+  w.u16(m.crc);
+  return w.finish();
+}
+
+inline uint16_t encode_config_result(const ConfigResultMsg& m, uint16_t seq, uint8_t* out,
+                                     uint16_t cap) {
+  FrameWriter w(out, cap, msg::kConfigResult, seq);
+  w.u16(m.ref_seq);
+  w.u8(m.result);
+  w.u8(m.first_bad);
+  w.u16(m.crc);
   return w.finish();
 }
 
@@ -590,28 +714,17 @@ inline uint16_t encode_nak(const NakMsg& m, uint16_t seq, uint8_t* out, uint16_t
   return w.finish();
 }
 
-inline uint16_t encode_status(const StatusMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+inline uint16_t encode_get_status(const GetStatusMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
+  FrameWriter w(out, cap, msg::kGetStatus, seq);
+  w.u8(m.part);
+  return w.finish();
+}
+
+inline uint16_t encode_status(const StatusPart& m, uint16_t seq, uint8_t* out, uint16_t cap) {
   FrameWriter w(out, cap, msg::kStatus, seq);
-  w.u32(m.uptime_ms);
-  w.u8(m.mode);
-  w.u8(m.eeprom_status);
-  w.u16(m.fifo_level);
-  w.u32(m.frames_sent);
-  w.u32(m.blocks_received);
-  w.u32(m.max_cycles);
-  w.u32(m.rx_ok);
-  w.u32(m.rx_crc);
-  w.u32(m.rx_truncated);
-  w.u32(m.rx_malformed);
-  w.u32(m.rx_oversized);
-  w.u32(m.rx_unknown_type);
-  w.u32(m.rx_bad_length);
-  w.u32(m.block_gaps);
-  w.u32(m.fifo_underruns);
-  w.u32(m.fifo_overflows);
-  w.u32(m.tx_drops);
-  w.u32(m.rx_overruns);
-  w.u32(m.heading_ignored);
+  w.u16(m.ref_seq);
+  w.u8(m.part);
+  w.bytes(m.bytes, kStatusPartBytes);
   return w.finish();
 }
 
@@ -641,24 +754,6 @@ inline uint16_t encode_frame_writer(const FrameMsg& m, uint16_t seq, uint8_t* ou
     w.i32(c.y_um);
   }
   return w.finish();
-}
-
-// Little-endian stores for encode_frame's direct path (the capacity checked once).
-inline uint8_t* put_u8(uint8_t* p, uint8_t v) {
-  *p = v;
-  return p + 1;
-}
-inline uint8_t* put_u16(uint8_t* p, uint16_t v) {
-  p[0] = static_cast<uint8_t>(v & 0xFFu);
-  p[1] = static_cast<uint8_t>(v >> 8);
-  return p + 2;
-}
-inline uint8_t* put_u32(uint8_t* p, uint32_t v) {
-  p[0] = static_cast<uint8_t>(v & 0xFFu);
-  p[1] = static_cast<uint8_t>((v >> 8) & 0xFFu);
-  p[2] = static_cast<uint8_t>((v >> 16) & 0xFFu);
-  p[3] = static_cast<uint8_t>(v >> 24);
-  return p + 4;
 }
 
 // Bytes of a FRAME on the wire: 0x00, COBS code, type, seq, payload, CRC, 0x00.
@@ -724,7 +819,7 @@ inline int16_t expected_payload_len(uint8_t side, uint8_t type, const uint8_t* p
       case msg::kGetConfig:
         return 0;
       case msg::kSetConfig:
-        return kDeviceConfigLen;
+        return kSetConfigLen;
       case msg::kSaveConfig:
         return 0;
       case msg::kSetMode:
@@ -735,7 +830,9 @@ inline int16_t expected_payload_len(uint8_t side, uint8_t type, const uint8_t* p
       case msg::kHeading:
         return kHeadingLen;
       case msg::kGetStatus:
-        return 0;
+        return kGetStatusLen;
+      case msg::kCommitConfig:
+        return kCommitConfigLen;
       default:
         return -1;
     }
@@ -753,6 +850,8 @@ inline int16_t expected_payload_len(uint8_t side, uint8_t type, const uint8_t* p
       return kStatusLen;
     case msg::kFrame:
       return kFrameLen;
+    case msg::kConfigResult:
+      return kConfigResultLen;
     default:
       return -1;
   }
@@ -940,9 +1039,25 @@ inline bool parse_hello_resp(const uint8_t* p, uint16_t len, HelloResp* m) {
   return true;
 }
 
-inline bool parse_set_config(const uint8_t* p, uint16_t len, DeviceConfig* c) {
-  if (len != kDeviceConfigLen) return false;
-  read_device_config(p, c);
+inline bool parse_set_config(const uint8_t* p, uint16_t len, SetConfigPart* m) {
+  if (len != kSetConfigLen) return false;
+  m->part = p[0];
+  for (uint8_t i = 0; i < kConfigPartBytes; ++i) m->bytes[i] = p[1 + i];
+  return true;
+}
+
+inline bool parse_commit_config(const uint8_t* p, uint16_t len, CommitConfigMsg* m) {
+  if (len != kCommitConfigLen) return false;
+  m->crc = get_u16(p);
+  return true;
+}
+
+inline bool parse_config_result(const uint8_t* p, uint16_t len, ConfigResultMsg* m) {
+  if (len != kConfigResultLen) return false;
+  m->ref_seq = get_u16(p);
+  m->result = p[2];
+  m->first_bad = p[3];
+  m->crc = get_u16(p + 4);
   return true;
 }
 
@@ -1005,8 +1120,22 @@ inline bool parse_nak(const uint8_t* p, uint16_t len, NakMsg* m) {
   return true;
 }
 
-inline bool parse_status(const uint8_t* p, uint16_t len, StatusMsg* m) {
+inline bool parse_get_status(const uint8_t* p, uint16_t len, GetStatusMsg* m) {
+  if (len != kGetStatusLen) return false;
+  m->part = p[0];
+  return true;
+}
+
+inline bool parse_status(const uint8_t* p, uint16_t len, StatusPart* m) {
   if (len != kStatusLen) return false;
+  m->ref_seq = get_u16(p);
+  m->part = p[2];
+  for (uint8_t i = 0; i < kStatusPartBytes; ++i) m->bytes[i] = p[3 + i];
+  return true;
+}
+
+// The whole 72-byte record (both parts put together) into its fields.
+inline void read_status_record(const uint8_t* p, StatusMsg* m) {
   m->uptime_ms = get_u32(p);
   m->mode = p[4];
   m->eeprom_status = p[5];
@@ -1027,7 +1156,6 @@ inline bool parse_status(const uint8_t* p, uint16_t len, StatusMsg* m) {
   m->tx_drops = get_u32(p + 60);
   m->rx_overruns = get_u32(p + 64);
   m->heading_ignored = get_u32(p + 68);
-  return true;
 }
 
 inline bool parse_frame(const uint8_t* p, uint16_t len, FrameMsg* m) {

@@ -52,9 +52,21 @@ static void board_side() {
       break;
     }
     case msg::kSetConfig: {
+      SetConfigPart part;
+      if (parse_set_config(p, n, &part)) sink8 = part.bytes[0];
       ConfigMsg c = ConfigMsg();
-      if (parse_set_config(p, n, &c.config)) c.result = check_device_config(c.config, &c.first_bad);
+      read_device_config(part.bytes, &c.config);
+      c.result = check_device_config(c.config, &c.first_bad);
       sink(encode_config(c, seq, tx, sizeof tx));
+      break;
+    }
+    case msg::kCommitConfig: {
+      CommitConfigMsg m = {0};
+      if (parse_commit_config(p, n, &m)) sink16 = m.crc;
+      uint8_t image[kDeviceConfigLen];
+      put_device_config(default_device_config(), image);
+      const ConfigResultMsg r = {seq, 0, 0, crc16(image, kDeviceConfigLen)};
+      sink(encode_config_result(r, seq, tx, sizeof tx));
       break;
     }
     case msg::kSetMode: {
@@ -84,10 +96,18 @@ static void board_side() {
     default: {
       StatusMsg s = StatusMsg();
       s.rx_ok = board_rx.counters().ok;
-      sink(encode_status(s, seq, tx, sizeof tx));
+      GetStatusMsg g = {0};
+      if (parse_get_status(p, n, &g)) sink8 = g.part;
+      uint8_t record[kStatusRecordLen];
+      put_status_record(s, record);
+      StatusPart sp;
+      sp.ref_seq = seq;
+      sp.part = 0;
+      for (uint8_t i = 0; i < kStatusPartBytes; ++i) sp.bytes[i] = record[i];
+      sink(encode_status(sp, seq, tx, sizeof tx));
       const NakMsg k = {board_rx.rejected_type(), board_rx.rejected_seq(), kNakUnknownType, 0};
       sink(encode_nak(k, seq, tx, sizeof tx));
-      sink(encode_empty(msg::kGetStatus, seq, tx, sizeof tx));
+      sink(encode_empty(msg::kGetConfig, seq, tx, sizeof tx));
     }
   }
 }
@@ -96,7 +116,14 @@ static void board_side() {
 static void host_side() {
   HelloReq h = {kProtocolVersion, sink32};
   sink(encode_hello(h, 1, tx, sizeof tx));
-  sink(encode_set_config(default_device_config(), 2, tx, sizeof tx));
+  SetConfigPart part;
+  part.part = 1;
+  for (uint8_t i = 0; i < kConfigPartBytes; ++i) part.bytes[i] = sink8;
+  sink(encode_set_config(part, 2, tx, sizeof tx));
+  const CommitConfigMsg commit = {sink16};
+  sink(encode_commit_config(commit, 2, tx, sizeof tx));
+  const GetStatusMsg gs = {1};
+  sink(encode_get_status(gs, 2, tx, sizeof tx));
   SamplesMsg s;
   s.h.frame_index = sink32;
   s.h.heading_turns = sink32;
@@ -111,14 +138,22 @@ static void host_side() {
   ConfigMsg c;
   AckMsg a;
   NakMsg k;
-  StatusMsg st;
+  StatusPart st;
+  StatusMsg whole;
+  ConfigResultMsg cr;
   FrameMsg f;
   SamplesMsg sm;
   if (parse_hello_resp(p, n, &r)) sink8 = r.fw_major;
   if (parse_config(p, n, &c)) sink8 = c.result;
   if (parse_ack(p, n, &a)) sink8 = a.ref_type;
   if (parse_nak(p, n, &k)) sink8 = k.reason;
-  if (parse_status(p, n, &st)) sink32 = st.uptime_ms;
+  if (parse_status(p, n, &st)) {
+    uint8_t record[kStatusRecordLen] = {0};
+    for (uint8_t i = 0; i < kStatusPartBytes; ++i) record[i] = st.bytes[i];
+    read_status_record(record, &whole);
+    sink32 = whole.uptime_ms;
+  }
+  if (parse_config_result(p, n, &cr)) sink16 = cr.crc;
   if (parse_frame(p, n, &f)) sink32 = static_cast<uint32_t>(f.carrier[1].x_um);
   if (parse_samples(p, n, &sm)) sink16 = sm.codes[0];
   SeqGapCounter<uint16_t> g;

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -147,6 +148,40 @@ class BoardAppTest : public ::testing::Test {
     EXPECT_EQ(r[0].type, type);
     return r[0];
   }
+  // SET_CONFIG in its parts, each ACKed, then COMMIT_CONFIG: the board's CONFIG_RESULT.
+  p::ConfigResultMsg configure(const p::DeviceConfig& c) {
+    uint8_t image[p::kDeviceConfigLen];
+    p::put_device_config(c, image);
+    for (uint8_t part = 0; part < p::kConfigParts; ++part) {
+      p::SetConfigPart m{};
+      m.part = part;
+      std::copy_n(image + part * p::kConfigPartBytes, p::kConfigPartBytes, m.bytes);
+      send(p::encode_set_config, m);
+      one_reply(p::msg::kAck);
+    }
+    send(p::encode_commit_config, p::CommitConfigMsg{p::crc16(image, p::kDeviceConfigLen)});
+    const Msg r = one_reply(p::msg::kConfigResult);
+    p::ConfigResultMsg cr{};
+    EXPECT_TRUE(p::parse_config_result(r.payload.data(), uint16_t(r.payload.size()), &cr));
+    EXPECT_EQ(cr.ref_seq, uint16_t(seq_ - 1));
+    return cr;
+  }
+  // Both halves of STATUS.
+  p::StatusMsg status() {
+    uint8_t record[p::kStatusRecordLen];
+    for (uint8_t part = 0; part < p::kStatusParts; ++part) {
+      send(p::encode_get_status, p::GetStatusMsg{part});
+      const Msg r = one_reply(p::msg::kStatus);
+      p::StatusPart sp{};
+      EXPECT_TRUE(p::parse_status(r.payload.data(), uint16_t(r.payload.size()), &sp));
+      EXPECT_EQ(sp.part, part);
+      EXPECT_EQ(sp.ref_seq, uint16_t(seq_ - 1));
+      std::copy_n(sp.bytes, p::kStatusPartBytes, record + part * p::kStatusPartBytes);
+    }
+    p::StatusMsg st{};
+    p::read_status_record(record, &st);
+    return st;
+  }
   void set_mode(uint8_t mode, uint8_t flags = p::kSetModeReset) {
     p::SetModeMsg m{mode, flags};
     send(p::encode_set_mode, m);
@@ -196,38 +231,65 @@ TEST_F(BoardAppTest, HelloIsAnsweredWithVersionsNonceAndEepromStatus) {
   EXPECT_EQ(resp.fifo_capacity, fw::kBlockFifoDepth * 60);
 }
 
-TEST_F(BoardAppTest, SetConfigRoundTripsAndARejectedOneChangesNothing) {
+TEST_F(BoardAppTest, SetConfigInPartsIsAppliedAtTheCommitAndARejectedOneChangesNothing) {
   boot();
   p::DeviceConfig c = p::default_device_config();
   c.pipeline.z_um = 2000000;
   c.pipeline.cal[1].phi.a2 = 12345678;
   c.adc_input[5] = 9;
-  send(p::encode_set_config, c);
-  Msg r = one_reply(p::msg::kConfig);
-  p::ConfigMsg cm;
-  ASSERT_TRUE(p::parse_config(r.payload.data(), uint16_t(r.payload.size()), &cm));
-  EXPECT_EQ(cm.result, fw::kCheckOk);
-  EXPECT_EQ(cm.config.pipeline.z_um, 2000000);
-  EXPECT_EQ(cm.config.pipeline.cal[1].phi.a2, 12345678);
-  EXPECT_EQ(cm.config.adc_input[5], 9);
+  uint8_t image[p::kDeviceConfigLen];
+  p::put_device_config(c, image);
+  p::ConfigResultMsg cr = configure(c);
+  EXPECT_EQ(cr.result, fw::kCheckOk);
+  EXPECT_EQ(cr.crc, p::crc16(image, p::kDeviceConfigLen));
+  EXPECT_EQ(app_->config().pipeline.z_um, 2000000);
+  EXPECT_EQ(app_->config().pipeline.cal[1].phi.a2, 12345678);
+  EXPECT_EQ(app_->config().adc_input[5], 9);
+  // The commit sent again (its reply lost) gives the same reply.
+  send(p::encode_commit_config, p::CommitConfigMsg{cr.crc});
+  p::ConfigResultMsg again{};
+  ASSERT_TRUE(p::parse_config_result(one_reply(p::msg::kConfigResult).payload.data(),
+                                     p::kConfigResultLen, &again));
+  EXPECT_EQ(again.result, fw::kCheckOk);
+  EXPECT_EQ(again.crc, cr.crc);
 
   p::DeviceConfig bad = c;
   bad.adc_input[2] = 16;
-  send(p::encode_set_config, bad);
-  r = one_reply(p::msg::kConfig);
-  ASSERT_TRUE(p::parse_config(r.payload.data(), uint16_t(r.payload.size()), &cm));
-  EXPECT_EQ(cm.result, p::kCheckBadAdcInput);
-  EXPECT_EQ(cm.first_bad, 2);
-  EXPECT_EQ(cm.config.adc_input[2], 2);  // unchanged
+  cr = configure(bad);
+  EXPECT_EQ(cr.result, p::kCheckBadAdcInput);
+  EXPECT_EQ(cr.first_bad, 2);
+  EXPECT_EQ(cr.crc, p::crc16(image, p::kDeviceConfigLen));  // still the previous one
   EXPECT_EQ(app_->config().adc_input[2], 2);
+
+  // Parts not staged (here: part 3 of another image) make the commit's CRC differ: NAK, nothing
+  // applied. So does a part index out of range.
+  p::DeviceConfig other = c;
+  other.heading_fixed_turns = 0x12345678u;  // in part 3
+  uint8_t other_image[p::kDeviceConfigLen];
+  p::put_device_config(other, other_image);
+  send(p::encode_commit_config, p::CommitConfigMsg{p::crc16(other_image, p::kDeviceConfigLen)});
+  p::NakMsg nak{};
+  ASSERT_TRUE(p::parse_nak(one_reply(p::msg::kNak).payload.data(), p::kNakLen, &nak));
+  EXPECT_EQ(nak.ref_type, p::msg::kCommitConfig);
+  EXPECT_EQ(nak.reason, p::kNakConfigCrc);
+  EXPECT_EQ(app_->config().heading_fixed_turns, c.heading_fixed_turns);
+  p::SetConfigPart part{};
+  part.part = p::kConfigParts;
+  send(p::encode_set_config, part);
+  ASSERT_TRUE(p::parse_nak(one_reply(p::msg::kNak).payload.data(), p::kNakLen, &nak));
+  EXPECT_EQ(nak.reason, p::kNakBadValue);
+  // Not while the slot timer runs.
+  set_mode(p::kModeLive);
+  send(p::encode_set_config, p::SetConfigPart{});
+  ASSERT_TRUE(p::parse_nak(one_reply(p::msg::kNak).payload.data(), p::kNakLen, &nak));
+  EXPECT_EQ(nak.reason, p::kNakWrongMode);
 }
 
 TEST_F(BoardAppTest, SavedConfigSurvivesARestartAndCorruptionFallsBackToDefaults) {
   boot();
   p::DeviceConfig c = p::default_device_config();
   c.pipeline.z_um = 1234567;
-  send(p::encode_set_config, c);
-  one_reply(p::msg::kConfig);
+  configure(c);
   send_empty(p::msg::kSaveConfig);
   one_reply(p::msg::kAck);
   boot();  // reset
@@ -245,8 +307,7 @@ TEST_F(BoardAppTest, SavedConfigSurvivesARestartAndCorruptionFallsBackToDefaults
   ASSERT_TRUE(p::parse_frame(f.payload.data(), uint16_t(f.payload.size()), &fm));
   EXPECT_EQ(fm.frame_flags & p::kFrameDefaults, p::kFrameDefaults);
   // A configuration uploaded by the host replaces the defaults (EEPROM status unchanged).
-  send(p::encode_set_config, p::default_device_config());
-  one_reply(p::msg::kConfig);
+  configure(p::default_device_config());
   send(p::encode_samples, block(1, 100));
   const Msg f2 = one_reply(p::msg::kFrame);
   ASSERT_TRUE(p::parse_frame(f2.payload.data(), uint16_t(f2.payload.size()), &fm));
@@ -258,8 +319,7 @@ TEST_F(BoardAppTest, LockstepAnswersEachBlockWithTheFrameOfProcessFrame) {
   boot();
   p::DeviceConfig c = p::default_device_config();
   c.heading_source = p::kHeadingFromHost;
-  send(p::encode_set_config, c);
-  one_reply(p::msg::kConfig);
+  configure(c);
   send_empty(p::msg::kSaveConfig);
   one_reply(p::msg::kAck);
   set_mode(p::kModeHilLockstep);
@@ -438,12 +498,6 @@ TEST_F(BoardAppTest, FullTransmitBufferDropsMessagesAndTheNextFrameSaysSo) {
   EXPECT_EQ(r.seq, 2);  // seq 0 was the ACK, 1 the dropped frame: the host sees the gap
 }
 
-p::StatusMsg parse_status_reply(const Msg& r) {
-  p::StatusMsg st{};
-  EXPECT_TRUE(p::parse_status(r.payload.data(), uint16_t(r.payload.size()), &st));
-  return st;
-}
-
 TEST_F(BoardAppTest, BytesTheReceiveRingLostAreNakedFlaggedOnTheNextFrameAndCounted) {
   boot();
   set_mode(p::kModeHilLockstep);
@@ -470,11 +524,9 @@ TEST_F(BoardAppTest, BytesTheReceiveRingLostAreNakedFlaggedOnTheNextFrameAndCoun
   ASSERT_EQ(r.size(), 1u);
   ASSERT_TRUE(p::parse_nak(r[0].payload.data(), uint16_t(r[0].payload.size()), &nak));
   EXPECT_EQ(nak.detail, 255);
-  send_empty(p::msg::kGetStatus);
-  EXPECT_EQ(parse_status_reply(one_reply(p::msg::kStatus)).rx_overruns, 7u + 65531u);
+  EXPECT_EQ(status().rx_overruns, 7u + 65531u);
   set_mode(p::kModeIdle);  // the counter restarts with the others
-  send_empty(p::msg::kGetStatus);
-  EXPECT_EQ(parse_status_reply(one_reply(p::msg::kStatus)).rx_overruns, 0u);
+  EXPECT_EQ(status().rx_overruns, 0u);
 }
 
 TEST_F(BoardAppTest, AHostHeadingTheFixedHeadingOverridesIsFlaggedAndCounted) {
@@ -482,8 +534,7 @@ TEST_F(BoardAppTest, AHostHeadingTheFixedHeadingOverridesIsFlaggedAndCounted) {
   p::DeviceConfig c = p::default_device_config();
   c.heading_source = p::kHeadingFixed;
   c.heading_fixed_turns = 0x40000000u;
-  send(p::encode_set_config, c);
-  one_reply(p::msg::kConfig);
+  configure(c);
   set_mode(p::kModeHilLockstep);
   p::SamplesMsg s = block(0, 100);
   s.h.heading_turns = 0x12345678u;  // what the host means; the board uses its fixed heading
@@ -497,8 +548,7 @@ TEST_F(BoardAppTest, AHostHeadingTheFixedHeadingOverridesIsFlaggedAndCounted) {
   send(p::encode_samples, s);
   ASSERT_TRUE(p::parse_frame(one_reply(p::msg::kFrame).payload.data(), p::kFrameLen, &fm));
   EXPECT_EQ(fm.frame_flags & p::kFrameHeadingIgnored, 0);
-  send_empty(p::msg::kGetStatus);
-  EXPECT_EQ(parse_status_reply(one_reply(p::msg::kStatus)).heading_ignored, 1u);
+  EXPECT_EQ(status().heading_ignored, 1u);
 
   // Live mode: a HEADING that the fixed heading overrides flags the next frame.
   set_mode(p::kModeLive);

@@ -45,8 +45,8 @@ p::DeviceConfig sample_config(int32_t z_um) {
 void expect_same(const p::DeviceConfig& a, const p::DeviceConfig& b) {
   uint8_t ea[p::kDeviceConfigLen];
   uint8_t eb[p::kDeviceConfigLen];
-  fw::encode_device_config(a, ea);
-  fw::encode_device_config(b, eb);
+  p::put_device_config(a, ea);
+  p::put_device_config(b, eb);
   EXPECT_EQ(std::vector<uint8_t>(ea, ea + sizeof ea), std::vector<uint8_t>(eb, eb + sizeof eb));
 }
 
@@ -61,9 +61,9 @@ class ConfigStoreTest : public ::testing::Test {
 TEST_F(ConfigStoreTest, PayloadIsTheProtocolsDeviceConfigLayout) {
   const p::DeviceConfig c = sample_config(2000000);
   uint8_t bytes[p::kDeviceConfigLen];
-  fw::encode_device_config(c, bytes);
+  p::put_device_config(c, bytes);
   p::DeviceConfig back;
-  ASSERT_TRUE(p::parse_set_config(bytes, p::kDeviceConfigLen, &back));
+  p::read_device_config(bytes, &back);
   expect_same(c, back);
   EXPECT_EQ(back.pipeline.cal[1].psi.a3, -123456);
   EXPECT_EQ(back.heading_fixed_turns, 0xDEADBEEFu);
@@ -161,7 +161,7 @@ void write_image(uint16_t base, uint8_t version, const p::DeviceConfig& c) {
   img[2] = version;
   img[3] = 1;
   img[4] = p::kDeviceConfigLen;
-  fw::encode_device_config(c, img + fw::kImageHeader);
+  p::put_device_config(c, img + fw::kImageHeader);
   const uint16_t n = static_cast<uint16_t>(fw::kImageSize - 2);
   const uint16_t crc = p::crc16(img, n);
   img[n] = static_cast<uint8_t>(crc & 0xFF);

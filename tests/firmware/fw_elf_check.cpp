@@ -146,6 +146,24 @@ bool wait_msg(avr_irq_t* in, uint64_t limit) {
   return g_msgs.size() != before;
 }
 
+// SET_CONFIG in its parts (each ACKed) and COMMIT_CONFIG: true with the board's CONFIG_RESULT.
+bool upload_config(avr_irq_t* in, const p::DeviceConfig& c, p::ConfigResultMsg* r) {
+  uint8_t image[p::kDeviceConfigLen];
+  p::put_device_config(c, image);
+  for (uint8_t part = 0; part < p::kConfigParts; ++part) {
+    p::SetConfigPart m{};
+    m.part = part;
+    std::copy_n(image + part * p::kConfigPartBytes, p::kConfigPartBytes, m.bytes);
+    send(p::encode_set_config, m);
+    if (!wait_msg(in, 16000 * 50) || g_msgs.back().type != p::msg::kAck) return false;
+  }
+  send(p::encode_commit_config, p::CommitConfigMsg{p::crc16(image, p::kDeviceConfigLen)});
+  return wait_msg(in, 16000 * 50) && g_msgs.back().type == p::msg::kConfigResult &&
+         p::parse_config_result(g_msgs.back().payload.data(),
+                                static_cast<uint16_t>(g_msgs.back().payload.size()), r) &&
+         r->crc == p::crc16(image, p::kDeviceConfigLen);
+}
+
 void check(bool ok, const char* what) {
   if (!ok) {
     std::printf("FAIL: %s\n", what);
@@ -250,12 +268,8 @@ int main(int argc, char** argv) {
     full.pipeline.cal[k].psi = {456789, -567890 * (k + 1), -6789012, 16500000, -78901};
   }
   full.heading_source = p::kHeadingFromHost;
-  send(p::encode_set_config, full);
-  p::ConfigMsg lcm{};
-  check(wait_msg(in, 16000 * 50) && g_msgs.back().type == p::msg::kConfig &&
-            p::parse_config(g_msgs.back().payload.data(),
-                            static_cast<uint16_t>(g_msgs.back().payload.size()), &lcm) &&
-            lcm.result == fw::kCheckOk,
+  p::ConfigResultMsg lcr{};
+  check(upload_config(in, full, &lcr) && lcr.result == fw::kCheckOk,
         "lockstep: the full calibration accepted");
   p::SetModeMsg sm{p::kModeHilLockstep, p::kSetModeReset};
   send(p::encode_set_mode, sm);
@@ -440,9 +454,9 @@ int main(int argc, char** argv) {
   c.pipeline.z_um = 2345678;
   c.pipeline.cal[1].psi.b = -4242;
   c.adc_input[3] = 11;
-  send(p::encode_set_config, c);
-  check(wait_msg(in, 16000 * 50) && g_msgs.back().type == p::msg::kConfig,
-        "SET_CONFIG answered by CONFIG");
+  p::ConfigResultMsg cr{};
+  check(upload_config(in, c, &cr) && cr.result == fw::kCheckOk,
+        "SET_CONFIG parts ACKed, COMMIT_CONFIG answered with the configuration's CRC");
   send_empty(p::msg::kSaveConfig);
   check(wait_msg(in, 16000000) && g_msgs.back().type == p::msg::kAck, "SAVE_CONFIG acknowledged");
   auto after_reset = [&](uint8_t want_status, int32_t want_z, const char* what) {

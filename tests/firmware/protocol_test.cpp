@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -218,14 +219,24 @@ TEST(ProtocolTest, FramePayloadHoldsFieldsAtTheDocumentedOffsets) {
   EXPECT_EQ(p::get_i32(&pl[62]), 1);
 }
 
-// docs/protocol.md's DeviceConfig table.
+// docs/protocol.md's DeviceConfig table: the image, and SET_CONFIG part k carrying its bytes
+// 26 k .. 26 k + 25 after the part index.
 TEST(ProtocolTest, SetConfigPayloadHoldsFieldsAtTheDocumentedOffsets) {
   const p::DeviceConfig c = sample_config();
-  p::Decoder d(p::kSideBoard);
-  const auto got = feed(d, wire(p::encode_set_config, c, 0));
-  ASSERT_EQ(got.size(), 1u);
-  const Bytes& pl = got[0].payload;
-  ASSERT_EQ(pl.size(), 104u);
+  Bytes pl(p::kDeviceConfigLen);
+  p::put_device_config(c, pl.data());
+  for (uint8_t k = 0; k < p::kConfigParts; ++k) {
+    p::SetConfigPart part{};
+    part.part = k;
+    std::copy_n(pl.data() + 26 * k, 26, part.bytes);
+    p::Decoder d(p::kSideBoard);
+    const auto got = feed(d, wire(p::encode_set_config, part, 0));
+    ASSERT_EQ(got.size(), 1u);
+    ASSERT_EQ(got[0].payload.size(), 27u);
+    EXPECT_EQ(got[0].payload[0], k);
+    EXPECT_EQ(Bytes(got[0].payload.begin() + 1, got[0].payload.end()),
+              Bytes(pl.begin() + 26 * k, pl.begin() + 26 * k + 26));
+  }
   EXPECT_EQ(p::get_i32(&pl[0]), c.pipeline.cal[0].phi.a1);
   EXPECT_EQ(p::get_i32(&pl[36]), c.pipeline.cal[0].psi.b);
   EXPECT_EQ(p::get_i32(&pl[40]), c.pipeline.cal[1].phi.a1);
@@ -328,11 +339,37 @@ TEST(ProtocolTest, HelloRespRoundTrips) {
 
 TEST(ProtocolTest, SetConfigRoundTrips) {
   const p::DeviceConfig c = sample_config();
-  const Received r = one(p::encode_set_config, c, 9, p::kSideBoard);
+  uint8_t image[p::kDeviceConfigLen];
+  p::put_device_config(c, image);
+  p::DeviceConfig back{};
+  p::read_device_config(image, &back);
+  expect_config_eq(back, c);
+  p::SetConfigPart in{};
+  in.part = 3;
+  std::copy_n(image + 78, 26, in.bytes);
+  const Received r = one(p::encode_set_config, in, 9, p::kSideBoard);
   EXPECT_EQ(r.type, p::msg::kSetConfig);
-  p::DeviceConfig m{};
+  p::SetConfigPart m{};
   ASSERT_TRUE(p::parse_set_config(r.payload.data(), static_cast<uint16_t>(r.payload.size()), &m));
-  expect_config_eq(m, c);
+  EXPECT_EQ(m.part, 3);
+  EXPECT_TRUE(std::equal(m.bytes, m.bytes + 26, image + 78));
+}
+
+TEST(ProtocolTest, CommitConfigAndItsResultRoundTrip) {
+  const Received r = one(p::encode_commit_config, p::CommitConfigMsg{0xBEEF}, 3, p::kSideBoard);
+  EXPECT_EQ(r.type, p::msg::kCommitConfig);
+  EXPECT_EQ(r.payload, (Bytes{0xEF, 0xBE}));
+  const p::ConfigResultMsg in{0x1234, p::kCheckBadLockPin, 1, 0xCAFE};
+  const Received q = one(p::encode_config_result, in, 4, p::kSideHost);
+  EXPECT_EQ(q.type, p::msg::kConfigResult);
+  EXPECT_EQ(q.payload, (Bytes{0x34, 0x12, p::kCheckBadLockPin, 1, 0xFE, 0xCA}));
+  p::ConfigResultMsg m{};
+  ASSERT_TRUE(
+      p::parse_config_result(q.payload.data(), static_cast<uint16_t>(q.payload.size()), &m));
+  EXPECT_EQ(m.ref_seq, 0x1234);
+  EXPECT_EQ(m.result, p::kCheckBadLockPin);
+  EXPECT_EQ(m.first_bad, 1);
+  EXPECT_EQ(m.crc, 0xCAFE);
 }
 
 TEST(ProtocolTest, ConfigRoundTripsWithTheCheckResult) {
@@ -350,7 +387,7 @@ TEST(ProtocolTest, ConfigRoundTripsWithTheCheckResult) {
 }
 
 TEST(ProtocolTest, EmptyRequestsRoundTrip) {
-  for (uint8_t t : {p::msg::kGetConfig, p::msg::kSaveConfig, p::msg::kGetStatus}) {
+  for (uint8_t t : {p::msg::kGetConfig, p::msg::kSaveConfig}) {
     const Received r = one([t](uint8_t, uint16_t seq, uint8_t* out,
                                uint16_t cap) { return p::encode_empty(t, seq, out, cap); },
                            uint8_t{0}, 0x4242, p::kSideBoard);
@@ -448,10 +485,30 @@ TEST(ProtocolTest, StatusRoundTrips) {
   in.mode = p::kModeLive;
   in.eeprom_status = p::kEepromBlank;
   in.fifo_level = 300;
-  const Received r = one(p::encode_status, in, 77, p::kSideHost);
-  EXPECT_EQ(r.type, p::msg::kStatus);
+  uint8_t record[p::kStatusRecordLen];
+  p::put_status_record(in, record);
+  Bytes got;  // the record as the two STATUS halves bring it back
+  for (uint8_t part = 0; part < p::kStatusParts; ++part) {
+    const Received g = one(p::encode_get_status, p::GetStatusMsg{part}, 76, p::kSideBoard);
+    EXPECT_EQ(g.type, p::msg::kGetStatus);
+    EXPECT_EQ(g.payload, Bytes{part});
+    p::StatusPart sp{};
+    sp.ref_seq = 76;
+    sp.part = part;
+    std::copy_n(record + 36 * part, 36, sp.bytes);
+    const Received r = one(p::encode_status, sp, 77, p::kSideHost);
+    EXPECT_EQ(r.type, p::msg::kStatus);
+    ASSERT_EQ(r.payload.size(), 39u);
+    EXPECT_EQ(p::get_u16(&r.payload[0]), 76);
+    EXPECT_EQ(r.payload[2], part);
+    p::StatusPart back{};
+    ASSERT_TRUE(p::parse_status(r.payload.data(), static_cast<uint16_t>(r.payload.size()), &back));
+    got.insert(got.end(), back.bytes, back.bytes + 36);
+  }
+  ASSERT_EQ(got.size(), 72u);
   p::StatusMsg m{};
-  ASSERT_TRUE(p::parse_status(r.payload.data(), static_cast<uint16_t>(r.payload.size()), &m));
+  p::read_status_record(got.data(), &m);
+  const Bytes& rec = got;
   EXPECT_EQ(m.uptime_ms, in.uptime_ms);
   EXPECT_EQ(m.mode, p::kModeLive);
   EXPECT_EQ(m.eeprom_status, p::kEepromBlank);
@@ -471,8 +528,9 @@ TEST(ProtocolTest, StatusRoundTrips) {
   EXPECT_EQ(m.fifo_overflows, in.fifo_overflows);
   EXPECT_EQ(m.rx_overruns, in.rx_overruns);
   EXPECT_EQ(m.heading_ignored, in.heading_ignored);
-  EXPECT_EQ(p::get_u32(&r.payload[64]), in.rx_overruns);  // docs/protocol.md §5 offsets
-  EXPECT_EQ(p::get_u32(&r.payload[68]), in.heading_ignored);
+  EXPECT_EQ(p::get_u32(&rec[8]), in.frames_sent);  // docs/protocol.md §5 offsets
+  EXPECT_EQ(p::get_u32(&rec[64]), in.rx_overruns);
+  EXPECT_EQ(p::get_u32(&rec[68]), in.heading_ignored);
   EXPECT_EQ(m.tx_drops, in.tx_drops);
 }
 
@@ -553,23 +611,29 @@ TEST(ProtocolTest, ParsersRejectEveryOtherLength) {
   for (uint16_t len = 0; len <= p::kMaxPayload; ++len) {
     p::HelloReq a;
     p::HelloResp b;
-    p::DeviceConfig c;
+    p::SetConfigPart c;
     p::ConfigMsg d;
+    p::CommitConfigMsg cc;
+    p::ConfigResultMsg cr;
+    p::GetStatusMsg gs;
     p::SetModeMsg e;
     p::HeadingMsg f;
     p::AckMsg g;
     p::NakMsg h;
-    p::StatusMsg i;
+    p::StatusPart i;
     p::FrameMsg j;
     EXPECT_EQ(p::parse_hello(buf.data(), len, &a), len == 6);
     EXPECT_EQ(p::parse_hello_resp(buf.data(), len, &b), len == 31);
-    EXPECT_EQ(p::parse_set_config(buf.data(), len, &c), len == 104);
+    EXPECT_EQ(p::parse_set_config(buf.data(), len, &c), len == 27);
+    EXPECT_EQ(p::parse_commit_config(buf.data(), len, &cc), len == 2);
+    EXPECT_EQ(p::parse_config_result(buf.data(), len, &cr), len == 6);
+    EXPECT_EQ(p::parse_get_status(buf.data(), len, &gs), len == 1);
     EXPECT_EQ(p::parse_config(buf.data(), len, &d), len == 106);
     EXPECT_EQ(p::parse_set_mode(buf.data(), len, &e), len == 2);
     EXPECT_EQ(p::parse_heading(buf.data(), len, &f), len == 4);
     EXPECT_EQ(p::parse_ack(buf.data(), len, &g), len == 3);
     EXPECT_EQ(p::parse_nak(buf.data(), len, &h), len == 5);
-    EXPECT_EQ(p::parse_status(buf.data(), len, &i), len == 72);
+    EXPECT_EQ(p::parse_status(buf.data(), len, &i), len == 39);
     EXPECT_EQ(p::parse_frame(buf.data(), len, &j), len == 66);
   }
 }
@@ -627,9 +691,13 @@ TEST(ProtocolTest, EverySingleBitFlipOfEveryMessageIsDroppedAndTheNextFrameDecod
   p::HelloResp hr{};
   hr.nonce = 0x55AA55AAu;
   hr.protocol_version = 1;
-  p::StatusMsg st{};
-  st.uptime_ms = 123456;
-  st.rx_crc = 3;
+  p::StatusPart st{};
+  st.ref_seq = 5;
+  st.bytes[0] = 0x40;
+  st.bytes[20] = 3;
+  p::SetConfigPart part{};
+  part.part = 2;
+  for (uint8_t i = 0; i < p::kConfigPartBytes; ++i) part.bytes[i] = static_cast<uint8_t>(i * 7);
   p::ConfigMsg cm{};
   cm.config = sample_config();
   struct Case {
@@ -638,16 +706,18 @@ TEST(ProtocolTest, EverySingleBitFlipOfEveryMessageIsDroppedAndTheNextFrameDecod
   };
   const std::vector<Case> cases = {
       {p::kSideBoard, wire(p::encode_hello, p::HelloReq{1, 0x01000000u}, 0)},
-      {p::kSideBoard, wire(p::encode_set_config, sample_config(), 1)},
+      {p::kSideBoard, wire(p::encode_set_config, part, 1)},
+      {p::kSideBoard, wire(p::encode_commit_config, p::CommitConfigMsg{0x0100}, 12)},
       {p::kSideBoard, wire(p::encode_set_mode, p::SetModeMsg{1, 0}, 2)},
       {p::kSideBoard, wire(p::encode_samples, sample_block(7, 60), 3)},
       {p::kSideBoard, wire(p::encode_heading, p::HeadingMsg{0}, 4)},
-      {p::kSideBoard, wire(p::encode_empty, p::msg::kGetStatus, 5)},
+      {p::kSideBoard, wire(p::encode_get_status, p::GetStatusMsg{1}, 5)},
       {p::kSideHost, wire(p::encode_hello_resp, hr, 6)},
       {p::kSideHost, wire(p::encode_config, cm, 7)},
       {p::kSideHost, wire(p::encode_ack, p::AckMsg{1, 2}, 8)},
       {p::kSideHost, wire(p::encode_nak, p::NakMsg{1, 2, 3, 4}, 9)},
       {p::kSideHost, wire(p::encode_status, st, 10)},
+      {p::kSideHost, wire(p::encode_config_result, p::ConfigResultMsg{1, 0, 0, 0x0001}, 13)},
       {p::kSideHost, wire(p::encode_frame, sample_frame(), 11)},
   };
   for (const Case& c : cases) {
@@ -769,7 +839,7 @@ TEST(ProtocolTest, UnknownTypeIsCountedWithTypeAndSeqForTheNak) {
 TEST(ProtocolTest, WrongPayloadLengthIsCountedAsBadLength) {
   p::Decoder d(p::kSideBoard);
   feed(d, raw_frame(p::msg::kHeading, 1, {1, 2, 3}));
-  feed(d, raw_frame(p::msg::kGetStatus, 2, {0}));
+  feed(d, raw_frame(p::msg::kGetStatus, 2, {0, 0}));
   Bytes samples(10 + 75, 0);
   samples[9] = 61;  // 61 codes need 77 bytes
   feed(d, raw_frame(p::msg::kSamples, 3, samples));
@@ -950,6 +1020,19 @@ TEST(ProtocolTest, LockstepWindowFollowsFromTheBoardsRings) {
   EXPECT_EQ(p::wire_len(p::kFrameLen), 74u);
   EXPECT_EQ(p::lockstep_window(60), 3u);  // 2 x 93 <= 255 < 3 x 93; 3 x 74 <= 255 < 4 x 74
   EXPECT_EQ(p::lockstep_window(96), 2u);  // 138-byte blocks: one more fits beside the one read
+}
+
+// docs/protocol.md §11's exchanges: request + reply on the wire.
+TEST(ProtocolTest, ConfigurationAndStatusTravelInShortMessages) {
+  p::SetConfigPart part{};
+  EXPECT_EQ(wire(p::encode_set_config, part, 0).size(), 35u);
+  EXPECT_EQ(wire(p::encode_ack, p::AckMsg{3, 0}, 0).size(), 11u);
+  EXPECT_EQ(wire(p::encode_commit_config, p::CommitConfigMsg{1}, 0).size(), 10u);
+  EXPECT_EQ(wire(p::encode_config_result, p::ConfigResultMsg{}, 0).size(), 14u);
+  EXPECT_EQ(wire(p::encode_get_status, p::GetStatusMsg{0}, 0).size(), 9u);
+  EXPECT_EQ(wire(p::encode_status, p::StatusPart{}, 0).size(), 47u);
+  EXPECT_EQ(p::kConfigParts * p::kConfigPartBytes, p::kDeviceConfigLen);
+  EXPECT_EQ(p::kStatusParts * p::kStatusPartBytes, p::kStatusRecordLen);
 }
 
 }  // namespace

@@ -52,11 +52,27 @@ void on_message(const p::Decoder& d) {
       break;
     }
     case p::msg::kSetConfig: {
-      p::DeviceConfig m;
+      p::SetConfigPart m;
       check(p::parse_set_config(pl, n, &m));
       reencode(m, p::encode_set_config, d);
+      uint8_t image[p::kDeviceConfigLen] = {};
+      std::memcpy(image, m.bytes, p::kConfigPartBytes);
+      p::DeviceConfig c;
+      p::read_device_config(image, &c);
       uint8_t bad = 0;
-      (void)p::check_device_config(m, &bad);  // any values: no UB in the checks
+      (void)p::check_device_config(c, &bad);  // any values: no UB in the checks
+      break;
+    }
+    case p::msg::kCommitConfig: {
+      p::CommitConfigMsg m;
+      check(p::parse_commit_config(pl, n, &m));
+      reencode(m, p::encode_commit_config, d);
+      break;
+    }
+    case p::msg::kGetStatus: {
+      p::GetStatusMsg m;
+      check(p::parse_get_status(pl, n, &m));
+      reencode(m, p::encode_get_status, d);
       break;
     }
     case p::msg::kSetMode: {
@@ -79,7 +95,6 @@ void on_message(const p::Decoder& d) {
     }
     case p::msg::kGetConfig:
     case p::msg::kSaveConfig:
-    case p::msg::kGetStatus:
       check(n == 0);
       break;
     case p::msg::kHelloResp: {
@@ -107,9 +122,15 @@ void on_message(const p::Decoder& d) {
       break;
     }
     case p::msg::kStatus: {
-      p::StatusMsg m;
+      p::StatusPart m;
       check(p::parse_status(pl, n, &m));
       reencode(m, p::encode_status, d);
+      break;
+    }
+    case p::msg::kConfigResult: {
+      p::ConfigResultMsg m;
+      check(p::parse_config_result(pl, n, &m));
+      reencode(m, p::encode_config_result, d);
       break;
     }
     case p::msg::kFrame: {
