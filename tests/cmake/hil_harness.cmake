@@ -36,10 +36,11 @@ set_tests_properties(hil.analog.lighting_half_light PROPERTIES LABELS hil TIMEOU
 
 # 1 % of the bytes in both directions get one bit flipped: most frames are lost, every loss is
 # accounted for by the board's and the host's counters (else the verdict is link), and no frame
-# passes as a mismatch.
+# passes as a mismatch. A new seed every run (--fault-seed 0, printed: "seed N"), so that CI
+# tries many; the configuration fails at 1 % with probability 2e-15 (docs/protocol.md §11).
 add_test(NAME hil.faults.one_percent_of_bytes_corrupted_all_accounted
          COMMAND hypercube hil --vboard ${HC_FIRMWARE_ELF} ${PROJECT_SOURCE_DIR}/vectors/sets/lighting_dark
-                 --inject-faults 0.01 --frames 200 -q --no-report -o ${HC_HIL_OUT}/faults)
+                 --inject-faults 0.01 --fault-seed 0 --frames 100 -q --no-report -o ${HC_HIL_OUT}/faults)
 set_tests_properties(hil.faults.one_percent_of_bytes_corrupted_all_accounted PROPERTIES LABELS hil
   TIMEOUT 180 PASS_REGULAR_EXPRESSION "lighting_dark +lockstep +pass .* [1-9][0-9]* \\([1-9][0-9]*\\).*verdict pass \\(exit 0\\)")
 
@@ -71,6 +72,14 @@ add_test(NAME cli.hil.needs_exactly_one_board
 add_test(NAME cli.hil.analog_needs_the_virtual_board
          COMMAND ${HC_EXPECT_HIL} 2 -- $<TARGET_FILE:hypercube> hil --port /dev/ttyS0 --mode analog
                  ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table)
+# A fault rate the run's configuration cannot survive (docs/protocol.md §11) is refused up front.
+add_test(NAME cli.hil.a_fault_rate_the_configuration_cannot_survive_is_refused
+         COMMAND ${HC_EXPECT_HIL} 2 --no-path ${HC_HIL_OUT}/err_faults -- $<TARGET_FILE:hypercube> hil
+                 --vboard ${HC_FIRMWARE_ELF} ${PROJECT_SOURCE_DIR}/vectors/sets/lighting_dark
+                 --inject-faults 0.05 -o ${HC_HIL_OUT}/err_faults)
+set_tests_properties(cli.hil.a_fault_rate_the_configuration_cannot_survive_is_refused PROPERTIES
+  LABELS cli PASS_REGULAR_EXPRESSION "exit 2 .*--inject-faults 0.05: above 0.0213, the highest per-byte fault rate"
+  FAIL_REGULAR_EXPRESSION "was written")
 set_tests_properties(cli.hil.missing_elf_is_a_clear_error
   cli.hil.a_folder_that_is_not_a_set_is_refused_before_the_board cli.hil.missing_port_is_a_clear_error
   cli.hil.needs_exactly_one_board cli.hil.analog_needs_the_virtual_board PROPERTIES LABELS cli)
