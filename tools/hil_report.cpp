@@ -29,6 +29,12 @@ const char* verdict_str(Verdict v) {
   return hil::verdict_name(v);
 }
 
+// A set that did not finish never reads as a pass: still running, or the process was killed
+// while it ran (an interrupted set has its link failure as its verdict).
+const char* set_verdict_str(const SetResult& r) {
+  return !r.complete && r.verdict == Verdict::Pass ? "incomplete" : verdict_str(r.verdict);
+}
+
 std::string fmt(const char* f, ...) __attribute__((format(printf, 1, 2)));
 std::string fmt(const char* f, ...) {
   char buf[512];
@@ -648,7 +654,7 @@ Cells cells(const SetResult& r) {
   Cells c;
   c.set = r.name;
   c.mode = mode_str(r.mode);
-  c.verdict = std::string(verdict_str(r.verdict)) + (r.complete ? "" : "*");
+  c.verdict = std::string(set_verdict_str(r)) + (r.complete ? "" : "*");
   c.bit_exact = fmt("%u/%u", r.frames_exact, r.frames_compared);
   const auto& t = r.timing;
   if (t.period_checked && t.periods > 0) {
@@ -714,7 +720,8 @@ std::map<std::string, size_t> lost_by_reason(const hil::SetResult& r) {
 
 hil::Verdict worst_verdict(const std::vector<hil::SetResult>& sets) {
   std::vector<Verdict> v;
-  for (const auto& s : sets) v.push_back(s.verdict);
+  for (const auto& s : sets)
+    v.push_back(!s.complete && s.verdict == Verdict::Pass ? Verdict::Link : s.verdict);
   return static_cast<Verdict>(hil::exit_code(v));
 }
 
@@ -754,8 +761,10 @@ nlohmann::json set_result_json(const hil::SetResult& r) {
       {"dir", r.dir},
       {"mode", mode_str(r.mode)},
       {"port", r.port},
-      {"verdict", verdict_str(r.verdict)},
-      {"verdict_code", static_cast<int>(r.verdict)},
+      {"verdict", set_verdict_str(r)},
+      {"verdict_code", !r.complete && r.verdict == Verdict::Pass
+                           ? nlohmann::json(nullptr)
+                           : nlohmann::json(static_cast<int>(r.verdict))},
       {"complete", r.complete},
       {"blocks_recorded", r.records.size()},
       {"board",
@@ -863,23 +872,41 @@ nlohmann::json run_summary_json(const std::vector<hil::SetResult>& sets,
                                 const nlohmann::json& run_info) {
   nlohmann::json a = nlohmann::json::array();
   nlohmann::json counts = nlohmann::json::object();
-  bool complete = true;
+  bool sets_complete = true;
+  std::vector<hil::SetResult> done;  // the sets that finished, for the verdict so far
   for (const auto& s : sets) {
     a.push_back(set_result_json(s));
-    const std::string v = verdict_str(s.verdict);
+    const std::string v = set_verdict_str(s);
     counts[v] = counts.value(v, 0) + 1;
-    complete = complete && s.complete;
+    sets_complete = sets_complete && s.complete;
+    if (s.complete) done.push_back(s);
   }
-  const Verdict w = worst_verdict(sets);
-  return {{"format", "hypercube-hil-summary"},
-          {"version", 1},
-          {"written_at", utc_now()},
-          {"run", run_info},
-          {"complete", complete},
-          {"verdict", verdict_str(w)},
-          {"exit_code", static_cast<int>(w)},
-          {"verdicts", counts},
-          {"sets", a}};
+  // Final only once the run says it finished; until then (a summary rewritten mid-run, or left
+  // behind by a killed process) there is no verdict and no exit code, only the verdict so far.
+  const bool finished = run_info.is_object() && run_info.contains("finished");
+  const bool interrupted = run_info.is_object() && run_info.value("interrupted", false);
+  const size_t planned =
+      run_info.is_object() && run_info.contains("sets") && run_info["sets"].is_array()
+          ? run_info["sets"].size()
+          : sets.size();
+  const bool complete = finished && !interrupted && sets_complete && sets.size() >= planned;
+  Verdict w = worst_verdict(sets);
+  // A run that ended without every set finished (interrupted, handshake failed, link died) is
+  // a link failure, as `hypercube hil`'s exit code says.
+  if (finished && !complete) w = Verdict::Link;
+  nlohmann::json j = {
+      {"format", "hypercube-hil-summary"},
+      {"version", 1},
+      {"written_at", utc_now()},
+      {"run", run_info},
+      {"complete", complete},
+      {"finished", finished},
+      {"verdict", finished ? verdict_str(w) : "incomplete"},
+      {"exit_code", finished ? nlohmann::json(static_cast<int>(w)) : nlohmann::json(nullptr)},
+      {"verdicts", counts},
+      {"sets", a}};
+  if (!finished) j["verdict_so_far"] = verdict_str(worst_verdict(done));
+  return j;
 }
 
 void write_summary(const std::string& out_dir, const std::vector<hil::SetResult>& sets,
@@ -1032,8 +1059,8 @@ void set_section(std::ostringstream& o, const std::string& out_dir, const SetRes
                  const std::vector<Plot>& plots) {
   const std::string id = set_folder_name(r);
   o << "<section id=\"" << h(id) << "\">\n<h2>" << h(r.name) << " (" << mode_str(r.mode)
-    << "): <span class=\"v-" << verdict_str(r.verdict) << "\">" << verdict_str(r.verdict)
-    << "</span>" << (r.complete ? "" : " <span class=\"warn\">(unfinished)</span>") << "</h2>\n";
+    << "): <span class=\"v-" << set_verdict_str(r) << "\">" << set_verdict_str(r) << "</span>"
+    << (r.complete ? "" : " <span class=\"warn\">(unfinished)</span>") << "</h2>\n";
   o << "<p>" << h(r.dir) << " on " << h(r.port) << "; firmware " << h(r.board.firmware_version)
     << " build " << h(r.board.build_id) << ", " << h(r.board.eeprom_status) << ".</p>\n";
 
@@ -1213,8 +1240,8 @@ std::string write_html_report(const std::string& out_dir, const std::vector<hil:
     const auto c = cell_list(cells(r));
     o << "<tr><td><a href=\"#" << h(set_folder_name(r)) << "\">" << h(c[0]) << "</a></td>";
     for (size_t i = 1; i < c.size(); ++i)
-      o << "<td" << (i == 2 ? " class=\"v-" + std::string(verdict_str(r.verdict)) + "\"" : "")
-        << ">" << h(c[i]) << "</td>";
+      o << "<td" << (i == 2 ? " class=\"v-" + std::string(set_verdict_str(r)) + "\"" : "") << ">"
+        << h(c[i]) << "</td>";
     o << "</tr>\n";
   }
   o << "</table>\n<p>period: mean of the board's timestamps and its error against 10 ms (lockstep: "
@@ -1252,7 +1279,7 @@ void print_summary(std::ostream& os, const std::vector<hil::SetResult>& sets) {
 
   std::map<std::string, size_t> counts;
   for (const auto& r : sets) {
-    ++counts[verdict_str(r.verdict)];
+    ++counts[set_verdict_str(r)];
     for (const auto& c : checks(r)) {
       if (c.status != Status::Fail || c.name == "complete") continue;
       os << r.name << " " << mode_str(r.mode) << ": " << c.name << ": " << c.message << "\n";

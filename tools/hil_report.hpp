@@ -28,8 +28,13 @@ namespace hc::tools {
 nlohmann::json set_result_json(const hil::SetResult& r);
 
 // {"format": "hypercube-hil-summary", "version": 1, "run": run_info, "sets": [...],
-//  "verdict": worst, "exit_code": ..., "complete": every set complete, "verdicts": {name: n}}.
-// run_info is the caller's (command line, firmware ELF or port, host, start time), copied as is.
+//  "finished", "complete", "verdict", "exit_code", "verdicts": {name: n}}. run_info is the
+// caller's (command line, firmware ELF or port, host, start time, "sets" planned, "finished"
+// once the run ended, "interrupted"), copied as is. Until run_info has "finished" the summary is
+// a progress record: "verdict" is "incomplete", "exit_code" null, "verdict_so_far" the worst of
+// the finished sets. Then "verdict" and "exit_code" are the worst set's, or link when not every
+// planned set finished. A set that did not finish and has no failure of its own reads
+// "incomplete" (verdict_code null), never "pass".
 nlohmann::json run_summary_json(const std::vector<hil::SetResult>& sets,
                                 const nlohmann::json& run_info);
 
@@ -109,7 +114,7 @@ std::string divergence_text(const hil::Divergence& d);
 // Lost frames of a set counted by lost_reason (from its records).
 std::map<std::string, size_t> lost_by_reason(const hil::SetResult& r);
 // The worst verdict by the exit-code order of hil/hil_result.hpp (link, mismatch, timing,
-// accuracy, pass); Pass for no sets.
+// accuracy, pass); Pass for no sets. A set that did not finish counts as link.
 hil::Verdict worst_verdict(const std::vector<hil::SetResult>& sets);
 
 }  // namespace hc::tools

@@ -107,3 +107,11 @@ if(HC_BUILD_UNIT_TESTS)
   gtest_discover_tests(harness_hil_check TEST_PREFIX hil. PROPERTIES LABELS hil TIMEOUT 60
                        DISCOVERY_TIMEOUT 60)
 endif()
+
+# SIGKILL in the middle of a real-time run: the summary.json left behind has no verdict and no
+# exit code, and the running set reads "incomplete", never "pass" (tests/hil/kill_mid_run.sh).
+add_test(NAME hil.killed_mid_run_the_summary_never_reads_as_a_pass
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/kill_mid_run.sh $<TARGET_FILE:hypercube>
+                 ${HC_FIRMWARE_ELF} ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table ${HC_HIL_OUT}/killed)
+set_tests_properties(hil.killed_mid_run_the_summary_never_reads_as_a_pass PROPERTIES LABELS hil
+  TIMEOUT 60)

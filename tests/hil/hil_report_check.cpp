@@ -336,11 +336,22 @@ TEST(HilReportTest, SummaryIsTheWorstVerdictAndMarksAnUnfinishedSet) {
   EXPECT_EQ(j["format"], "hypercube-hil-summary");
   EXPECT_EQ(j["run"], run);
   EXPECT_EQ(j["sets"].size(), 4u);
-  EXPECT_EQ(j["verdict"], "mismatch");  // mismatch is worse than timing
-  EXPECT_EQ(j["exit_code"], 1);
+  // The run has not said it finished: a progress record, no verdict or exit code yet.
+  EXPECT_EQ(j["verdict"], "incomplete");
+  EXPECT_TRUE(j["exit_code"].is_null());
+  EXPECT_EQ(j["verdict_so_far"], "mismatch");  // mismatch is worse than timing
   EXPECT_EQ(j["complete"], false);
   EXPECT_EQ(j["sets"][3]["complete"], false);
-  EXPECT_EQ(j["verdicts"]["pass"], 2);
+  EXPECT_EQ(j["verdicts"]["pass"], 1);
+  // Finished with every set complete: the worst set's verdict and exit code.
+  sets.back().complete = true;
+  json fin = run;
+  fin["finished"] = "2026-01-01T00:00:00Z";
+  const json k = hc::tools::run_summary_json(sets, fin);
+  EXPECT_EQ(k["verdict"], "mismatch");
+  EXPECT_EQ(k["exit_code"], 1);
+  EXPECT_EQ(k["complete"], true);
+  EXPECT_EQ(k["verdicts"]["pass"], 2);
   // Rewritten in place (as the harness does after every set): no temporary file left behind.
   hc::tools::write_summary(d.string(), sets, run);
   size_t files = 0;
@@ -644,4 +655,37 @@ TEST(HilReportTest, HostStarvationIsNamedApartFromTheBoardClockInEveryOutput) {
   EXPECT_EQ(console.str().find("board clock"), std::string::npos) << console.str();
   const std::string x = hc::tools::junit_xml({s});
   EXPECT_NE(x.find("message=\"host starvation: the host did not keep"), std::string::npos) << x;
+}
+
+TEST(HilReportTest, ASummaryWrittenWhileASetRunsNeverReadsAsAPass) {
+  // What `hypercube hil` writes before each set: the finished sets and the running one
+  // (complete = false, no verdict of its own yet), the run not finished.
+  SetResult running = passing();
+  running.complete = false;
+  running.records.clear();
+  const json run = {{"sets", {"xy_table", "robot"}}, {"started", "2026-01-01T00:00:00Z"}};
+  SetResult first = passing();
+  const json j = hc::tools::run_summary_json({first, running}, run);
+  EXPECT_EQ(j["verdict"], "incomplete");
+  EXPECT_TRUE(j["exit_code"].is_null());
+  EXPECT_EQ(j["complete"], false);
+  EXPECT_EQ(j["verdict_so_far"], "pass");
+  EXPECT_EQ(j["sets"][1]["verdict"], "incomplete");
+  EXPECT_TRUE(j["sets"][1]["verdict_code"].is_null());
+  EXPECT_EQ(j["verdicts"]["incomplete"], 1);
+  // The run ended (e.g. the link died) with the set still incomplete and a set never run.
+  json fin = run;
+  fin["finished"] = "2026-01-01T00:01:00Z";
+  const json k = hc::tools::run_summary_json({running}, fin);
+  EXPECT_EQ(k["verdict"], "link");
+  EXPECT_EQ(k["exit_code"], 5);
+  EXPECT_EQ(k["complete"], false);
+  // Every set finished and passed, but the run was interrupted before the next: not a pass.
+  fin["interrupted"] = true;
+  const json m = hc::tools::run_summary_json({first, first}, fin);
+  EXPECT_EQ(m["verdict"], "link");
+  EXPECT_EQ(m["exit_code"], 5);
+  std::ostringstream console;
+  hc::tools::print_summary(console, {first, running});
+  EXPECT_NE(console.str().find("incomplete*"), std::string::npos) << console.str();
 }
