@@ -1,3 +1,22 @@
+# The committed vector suite (label vectors): every set under vectors/sets/ verified bit for bit
+# by the hypercube program of this build (so CI runs it from the g++ and the clang++ build), or
+# by hc_verify in the chain-only cross build, where CTest runs it under qemu-user (preset aarch64).
+if(HC_CHAIN_ONLY)
+  set(HC_VERIFY_COMMAND hc_verify)
+else()
+  set(HC_VERIFY_COMMAND hypercube verify)
+endif()
+file(GLOB HC_VECTOR_MANIFESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/vectors/sets/*/manifest.json)
+foreach(manifest IN LISTS HC_VECTOR_MANIFESTS)
+  get_filename_component(dir ${manifest} DIRECTORY)
+  get_filename_component(name ${dir} NAME)
+  add_test(NAME vectors.verify.${name} COMMAND ${HC_VERIFY_COMMAND} --quiet ${dir})
+  set_tests_properties(vectors.verify.${name} PROPERTIES LABELS vectors TIMEOUT 300)
+endforeach()
+if(HC_CHAIN_ONLY)
+  return()  # everything below needs the full build
+endif()
+
 include(GoogleTest)
 
 # Unit tests of the signal chain: one executable per block, tests/dsp/<block>_test.cpp, so that
@@ -19,6 +38,9 @@ foreach(src IN LISTS HC_UNIT_TESTS)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE hc_dsp hc_sim GTest::gtest GTest::gtest_main hc_warnings)
+  if(name STREQUAL "adc_test")
+    target_link_libraries(${name} PRIVATE PkgConfig::FFTW3)  # its SINAD measurement
+  endif()
   if(TARGET hc_hil)
     target_link_libraries(${name} PRIVATE hc_hil)
   endif()
@@ -63,15 +85,6 @@ else()
   message(WARNING "avr-g++ not found: the AVR build check of the shared primitives is skipped (run tools/setup.sh)")
 endif()
 
-# The committed vector suite (label vectors): every set under vectors/sets/ verified bit for bit
-# by the hypercube program of this build (so CI runs it from the g++ and the clang++ build).
-file(GLOB HC_VECTOR_MANIFESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/vectors/sets/*/manifest.json)
-foreach(manifest IN LISTS HC_VECTOR_MANIFESTS)
-  get_filename_component(dir ${manifest} DIRECTORY)
-  get_filename_component(name ${dir} NAME)
-  add_test(NAME vectors.verify.${name} COMMAND hypercube verify --quiet ${dir})
-  set_tests_properties(vectors.verify.${name} PROPERTIES LABELS vectors TIMEOUT 300)
-endforeach()
 # One set regenerated from its scenario must come out byte for byte identical.
 if(EXISTS ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table/manifest.json)
   add_test(NAME vectors.regenerate.xy_table

@@ -1,7 +1,7 @@
 // The `hypercube` command-line program.
 #include <CLI/CLI.hpp>
-#include <cstdio>
 #include <algorithm>
+#include <cstdio>
 #include <exception>
 #include <utility>
 #include <vector>
@@ -9,6 +9,7 @@
 #include "tools/command.hpp"
 #include "tools/demo.hpp"
 #include "tools/vectors_cmd.hpp"
+#include "tools/verify_options.hpp"
 
 namespace hc::tools {
 
@@ -69,12 +70,7 @@ int main(int argc, char** argv) {
   hc::tools::VerifyOptions ver;
   auto* vc =
       app.add_subcommand("verify", "Re-run every bit-exact block of vector sets and compare");
-  vc->add_option("sets", ver.dirs, "Vector set folders")->required();
-  vc->add_option("--junit", ver.junit, "Write a JUnit XML report");
-  vc->add_option("--json", ver.json, "Write a JSON summary");
-  bool ver_quiet = false;
-  vc->add_flag("--quiet", ver_quiet, "No progress on stderr");
-  vc->add_option("-j,--jobs", ver.jobs, "Sets verified in parallel")->capture_default_str();
+  hc::tools::add_verify_options(*vc, ver);
 
   // Subcommands registered by tools/*_cmd.cpp (calibrate, analyze, firmware and HIL tools).
   auto& reg = hc::tools::registered_commands();
@@ -106,7 +102,6 @@ int main(int argc, char** argv) {
       return hc::tools::run_gen(gen);
     }
     if (vc->parsed()) {
-      ver.progress = !ver_quiet;
       return hc::tools::run_verify(ver);
     }
     if (g->parsed()) {

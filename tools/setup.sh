@@ -18,6 +18,9 @@ packages=(
   gnuplot-nox ngspice
   # vector sets are checked to load with numpy alone
   python3 python3-numpy
+  # the aarch64 cross build (cmake/toolchain-aarch64.cmake) and qemu-user to run it; the arm64
+  # libraries come from Debian multiarch (the header-only ones are shared with the host)
+  g++-aarch64-linux-gnu qemu-user libssl-dev:arm64 libtomlplusplus-dev:arm64
 )
 
 if [ "$(id -u)" -ne 0 ]; then
@@ -37,6 +40,8 @@ fi
 
 echo "setup.sh: installing ${#missing[@]} package(s): ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
+# The :arm64 packages need the architecture known to dpkg (before apt-get update reads its lists).
+dpkg --print-foreign-architectures | grep -qx arm64 || dpkg --add-architecture arm64
 apt-get update -qq
 apt-get install -y -qq --no-install-recommends "${missing[@]}"
 echo "setup.sh: done"

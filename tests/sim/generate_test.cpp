@@ -213,3 +213,23 @@ TEST_F(GenerateTest, ReportsForCiNameEveryStream) {
   EXPECT_TRUE(j["ok"].get<bool>());
   EXPECT_EQ(j["sets"][0]["checks"].size(), 6u);
 }
+
+TEST_F(GenerateTest, CoefficientsDesignedDifferentlyHereFailTheDesignCheck) {
+  // The blocks design their integer coefficients with libm at run time; a platform whose libm
+  // rounds one of them differently must fail verify on the design, even where every stream still
+  // happens to match (docs/vectors.md, "Portability"). One PLL gain one LSB off stands in for it.
+  nlohmann::json m = nlohmann::json::parse(read(set_ / "manifest.json"));
+  m["coefficients"]["pll"][0]["kp"] = m["coefficients"]["pll"][0]["kp"].get<int64_t>() + 1;
+  write(set_ / "manifest.json", m.dump(2) + "\n");
+  const sim::VerifyReport r = sim::verify_vector_set(set_.string());
+  EXPECT_FALSE(r.ok);
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  ASSERT_EQ(r.checks.size(), 6u);
+  EXPECT_EQ(r.checks[0].block, "design");
+  EXPECT_EQ(r.checks[0].stream, "manifest.coefficients");
+  EXPECT_FALSE(r.checks[0].passed);
+  EXPECT_NE(r.checks[0].message.find("designed on this platform differ"), std::string::npos)
+      << r.checks[0].message;
+  for (size_t i = 1; i < r.checks.size(); ++i)
+    EXPECT_TRUE(r.checks[i].passed) << r.checks[i].stream;  // the chain ran with its own design
+}
