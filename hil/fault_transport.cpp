@@ -1,8 +1,11 @@
 #include "hil/fault_transport.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <thread>
+
+#include "firmware/core/protocol.hpp"
 
 namespace hc::hil {
 
@@ -146,6 +149,41 @@ void FaultTransport::write(const uint8_t* data, size_t n) {
   }
 }
 
+void FaultTransport::rewrite(const uint8_t* data, size_t n, std::vector<uint8_t>& out) {
+  namespace p = hc::proto;
+  for (size_t i = 0; i < n; ++i) {
+    if (data[i] != 0) {
+      frame_.push_back(data[i]);
+      continue;
+    }
+    // A wire frame's body and its closing 0x00: decoded as the host would, a FRAME to damage
+    // re-encoded (encode_frame writes both delimiters; the opening one was passed on already).
+    p::Decoder d(p::kSideHost);
+    d.push(0);
+    bool whole = false;
+    for (uint8_t b : frame_) whole = d.push(b);
+    whole = d.push(0) || whole;
+    p::FrameMsg f{};
+    uint8_t wire[p::kMaxWireFrame];
+    uint16_t len = 0;
+    if (whole && d.type() == p::msg::kFrame && p::parse_frame(d.payload(), d.payload_len(), &f) &&
+        cfg_.escape_frames.count(f.frame_index) &&
+        std::find(escaped_.begin(), escaped_.end(), f.frame_index) == escaped_.end()) {
+      f.carrier[0].x_um ^= 1;
+      len = p::encode_frame(f, d.seq(), wire, sizeof wire);
+    }
+    if (len > 1 && len == frame_.size() + 2) {
+      out.insert(out.end(), wire + 1, wire + len);
+      std::lock_guard<std::mutex> l(mu_);
+      escaped_.push_back(f.frame_index);
+    } else {
+      out.insert(out.end(), frame_.begin(), frame_.end());
+      out.push_back(0);
+    }
+    frame_.clear();
+  }
+}
+
 size_t FaultTransport::read(uint8_t* buf, size_t max, std::chrono::milliseconds timeout) {
   if (max == 0) return 0;
   if (read_pending_.empty()) check_open();
@@ -163,7 +201,14 @@ size_t FaultTransport::read(uint8_t* buf, size_t max, std::chrono::milliseconds 
       continue;
     }
     std::vector<uint8_t> out;
-    const size_t used = mangle(tmp, got, false, out);
+    size_t used = 0;
+    if (cfg_.escape_frames.empty()) {
+      used = mangle(tmp, got, false, out);
+    } else {
+      std::vector<uint8_t> whole;
+      rewrite(tmp, got, whole);
+      used = mangle(whole.data(), whole.size(), false, out) == whole.size() ? got : 0;
+    }
     read_pending_.insert(read_pending_.end(), out.begin(), out.end());
     if (used < got) {
       inner_->close();
@@ -185,6 +230,7 @@ size_t FaultTransport::read(uint8_t* buf, size_t max, std::chrono::milliseconds 
 void FaultTransport::flush() {
   check_open();
   read_pending_.clear();
+  frame_.clear();
   inner_->flush();
 }
 
@@ -209,6 +255,11 @@ std::string FaultTransport::description() const {
 std::vector<FaultEvent> FaultTransport::events() const {
   std::lock_guard<std::mutex> l(mu_);
   return events_;
+}
+
+std::vector<uint32_t> FaultTransport::escaped_frames() const {
+  std::lock_guard<std::mutex> l(mu_);
+  return escaped_;
 }
 
 FaultCounts FaultTransport::counts() const {

@@ -17,6 +17,13 @@
 //
 // Accounting is exact: events() lists every fault with the index of the original byte it hit,
 // and replay() rebuilds from the original bytes what the other end received.
+//
+// CRC escapes: the board's FRAME for each frame_index in `escape_frames` is, the first time it
+// is read, decoded with the protocol's own decoder, one bit of carrier 0's X changed, and
+// encoded again with the protocol's own encoder (a valid CRC-16 and COBS, same length): what
+// one damaged frame in 65,536 looks like after the CRC check. It happens before the byte faults
+// (which see the rewritten bytes) and is listed by escaped_frames(), not events() (replay()
+// covers the byte faults only).
 #ifndef HC_HIL_FAULT_TRANSPORT_HPP
 #define HC_HIL_FAULT_TRANSPORT_HPP
 
@@ -25,6 +32,7 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -40,7 +48,8 @@ struct FaultConfig {
   std::chrono::microseconds write_delay{0};                                // before every write
   double p_stall = 0.0;                                                    // per write/read call
   std::chrono::milliseconds stall{0};
-  uint64_t disconnect_after = 0;  // original bytes, both directions (0 = never)
+  uint64_t disconnect_after = 0;     // original bytes, both directions (0 = never)
+  std::set<uint32_t> escape_frames;  // FRAMEs (by frame_index) damaged past the CRC, once each
 };
 
 enum class FaultKind { Drop, Flip, Insert, Duplicate, Stall, Disconnect };
@@ -78,6 +87,7 @@ class FaultTransport final : public Transport {
 
   std::vector<FaultEvent> events() const;
   FaultCounts counts() const;
+  std::vector<uint32_t> escaped_frames() const;  // frame_index of each FRAME rewritten so far
   Transport& inner() { return *inner_; }
 
   // What the other end receives when `original` goes through the faults `events` (of the one
@@ -92,6 +102,8 @@ class FaultTransport final : public Transport {
   // many original bytes were consumed (fewer than n when the disconnect limit is hit).
   size_t mangle(const uint8_t* data, size_t n, bool written, std::vector<uint8_t>& out);
   void maybe_stall();
+  // The read stream through the CRC-escape rewriter: whole wire frames (up to each 0x00) out.
+  void rewrite(const uint8_t* data, size_t n, std::vector<uint8_t>& out);
   void check_open() const;
 
   std::unique_ptr<Transport> inner_;
@@ -100,6 +112,8 @@ class FaultTransport final : public Transport {
   prng::Xoshiro256ss rng_write_, rng_read_, rng_stall_;
   uint64_t offset_[2] = {0, 0};  // [written ? 0 : 1]
   std::deque<uint8_t> read_pending_;
+  std::vector<uint8_t> frame_;  // rewriter: bytes since the last 0x00
+  std::vector<uint32_t> escaped_;
   mutable std::mutex mu_;
   std::vector<FaultEvent> events_;
   FaultCounts counts_;

@@ -85,9 +85,14 @@ struct RecordSink {
   size_t emitted = 0;
   void upto(size_t end) {
     end = std::min(end, r.records.size());
-    for (; emitted < end; ++emitted)
-      if (o.on_record) o.on_record(r.records[emitted]);
+    for (; emitted < end; ++emitted) {
+      const FrameRecord& rec = r.records[emitted];
+      if (rec.received && !rec.exact && rec.recheck == FrameRecord::Recheck::None && !final_)
+        return;  // not final until its block was run again
+      if (o.on_record) o.on_record(rec);
+    }
   }
+  bool final_ = false;  // the re-runs are done: everything is final
 };
 constexpr size_t kRecordLag = 8;
 
@@ -318,8 +323,10 @@ int64_t field_of(const p::FrameMsg& f, int carrier, int which) {
 
 void check_bit_exact(SetResult& r, const Stimulus& st) {
   size_t heading_ignored = 0;
+  r.link.frames_damaged_past_crc = 0;
   for (FrameRecord& rec : r.records) {
     if (!rec.received) continue;
+    if (rec.recheck == FrameRecord::Recheck::NotReproduced) ++r.link.frames_damaged_past_crc;
     if (rec.board.frame_flags & p::kFrameHeadingIgnored) ++heading_ignored;
     ++r.frames_compared;
     rec.exact = compare_golden(st, rec, [&](const std::string& field, int64_t want, int64_t got) {
@@ -521,10 +528,15 @@ void check_link(SetResult& r, const HarnessOptions& o) {
     r.notes.push_back("link: " + std::to_string(lost_in) + " blocks not received by the board, " +
                       std::to_string(lost_out) + " board frames not received by the host");
   }
+  if (l.frames_damaged_past_crc > 0)
+    r.notes.push_back("link: " + std::to_string(l.frames_damaged_past_crc) +
+                      " FRAMEs damaged past the CRC-16 (their blocks' re-runs gave the golden "
+                      "frames)");
   if (!l.failure.empty())
     l.ok = false;
   else if (!o.fault_injection)
-    l.ok = l.frames_lost == 0 && l.naks_other == 0 && l.nak_fifo_full == 0;
+    l.ok = l.frames_lost == 0 && l.naks_other == 0 && l.nak_fifo_full == 0 &&
+           l.frames_damaged_past_crc == 0;
   else
     l.ok = l.board_status.has_value() && consistent && l.frames_lost_accounted == l.frames_lost &&
            l.frames_received > 0;
@@ -556,6 +568,65 @@ void evaluate(SetResult& r, const Stimulus& st, const HarnessOptions& o) {
   else
     r.verdict = Verdict::Pass;
 }
+
+namespace {
+
+// Runs the block of every FRAME that differed from its golden frame again, in lockstep (the
+// board's counters are not reset: the stream's STATUS was taken), up to kRecheckAttempts times
+// until a FRAME comes back, and records whether the difference reproduced.
+constexpr int kRecheckAttempts = 5;
+constexpr size_t kRecheckMax = 100;  // frames re-run per set; the rest stay unconfirmed
+
+void recheck_mismatches(Session& s, const Stimulus& st, const HarnessOptions& o, SetResult& r) {
+  std::vector<size_t> todo;
+  for (size_t i = 0; i < r.records.size(); ++i)
+    if (r.records[i].received && !r.records[i].exact) todo.push_back(i);
+  if (todo.empty()) return;
+  s.set_mode(p::kModeHilLockstep, false);
+  size_t reproduced = 0, damaged = 0, silent = 0;
+  for (size_t k = 0; k < todo.size() && k < kRecheckMax; ++k) {
+    FrameRecord& rec = r.records[todo[k]];
+    rec.recheck = FrameRecord::Recheck::NoAnswer;
+    for (int a = 0; a < kRecheckAttempts; ++a) {
+      check_stop(o);
+      const auto f = s.exchange(stream_block(st, rec.frame_index), o.frame_timeout);
+      if (!f) continue;
+      FrameRecord again = rec;
+      again.board = *f;
+      std::string first;
+      if (compare_golden(st, again, nullptr)) {
+        compare_golden(st, rec, [&](const std::string& field, int64_t want, int64_t got) {
+          if (first.empty())
+            first = field + " expected " + std::to_string(want) + " got " + std::to_string(got);
+        });
+        r.notes.push_back("frame " + std::to_string(rec.frame_index) +
+                          " differed from its golden frame (" + first +
+                          ") but the re-run of its block gave the golden frame: damaged on the "
+                          "link past the CRC-16");
+        rec.board = *f;
+        rec.exact = true;
+        rec.recheck = FrameRecord::Recheck::NotReproduced;
+        ++damaged;
+      } else {
+        rec.recheck = FrameRecord::Recheck::Reproduced;
+        ++reproduced;
+      }
+      break;
+    }
+    if (rec.recheck == FrameRecord::Recheck::NoAnswer) ++silent;
+  }
+  s.set_mode(p::kModeIdle, false);
+  r.notes.push_back(
+      "bit-exact: " + std::to_string(todo.size()) +
+      " frames differed; their blocks run again in lockstep: " + std::to_string(reproduced) +
+      " reproduced (mismatch), " + std::to_string(damaged) +
+      " gave the golden frame (damaged on the link), " + std::to_string(silent) +
+      " without an answer" +
+      (todo.size() > kRecheckMax ? ", " + std::to_string(todo.size() - kRecheckMax) + " not re-run"
+                                 : std::string()));
+}
+
+}  // namespace
 
 SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
                   const HarnessOptions& o) {
@@ -596,6 +667,8 @@ SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
       }
     }
     r.link.board_status = session.get_status();
+    r.link.host = session.counters();  // the stream's, before the re-runs
+    recheck_mismatches(session, st, o, r);
   } catch (const Interrupted&) {
     r.link.failure = "interrupted (Ctrl-C): the run is incomplete";
     try {
@@ -611,8 +684,9 @@ SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
       if (!rec.received && rec.lost_reason.empty())
         rec.lost_reason = "run ended: " + r.link.failure;
   }
+  sink.final_ = true;
   sink.upto(total);
-  r.link.host = session.counters();
+  if (!r.link.board_status) r.link.host = session.counters();
   evaluate(r, st, o);
   r.complete = r.link.failure.empty();
   return r;

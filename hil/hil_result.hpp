@@ -4,7 +4,8 @@
 // Verdicts and exit codes of `hypercube hil` (the worst over all sets, in this order):
 //   5 link      the link failed (handshake, disconnect) or frames were lost that the link
 //               accounting cannot explain, or (without fault injection) any frame was lost
-//   1 mismatch  a frame the board computed differs from its golden frame
+//   1 mismatch  a frame the board computed differs from its golden frame, and the re-run of its
+//               block in lockstep differs too (a difference that does not reproduce is link)
 //   3 timing    real time: the board's clock (mean period of its timestamps, underrun frames
 //               left out, off 10 ms by more than 0.1 %) or the host's starvation of the FIFO (an
 //               underrun), or (lockstep with one block in flight, where a FRAME's cycles are the
@@ -49,6 +50,14 @@ struct FrameRecord {
   // Link accounting of a lost frame: why it is missing ("crc", "truncated", "board seq gap",
   // "block lost (board saw a gap)", "timeout", ...); empty when received.
   std::string lost_reason;
+  // A FRAME that differed from its golden frame is confirmed before it counts as a mismatch:
+  // its block is run again in lockstep (the FRAME is a function of the block and the
+  // configuration). Reproduced: the re-run differs too (a mismatch). NotReproduced: the re-run
+  // is the golden frame, so the first FRAME was damaged on the link past its CRC-16 (a link
+  // fault; `board` then holds the re-run's FRAME). NoAnswer: no FRAME came back for the re-run
+  // (counted as a mismatch: an unconfirmed difference never passes).
+  enum class Recheck : uint8_t { None, Reproduced, NotReproduced, NoAnswer };
+  Recheck recheck = Recheck::None;
 };
 
 struct Divergence {
@@ -102,6 +111,10 @@ struct LinkResult {
   uint32_t frames_lost_accounted = 0;  // lost frames the counters explain
   uint32_t nak_fifo_full = 0, naks_other = 0;
   uint32_t timeouts = 0;
+  // FRAMEs that differed from their golden frame while the re-run of their block did not: damaged
+  // on the link past the CRC-16 (FrameRecord::Recheck::NotReproduced). With fault injection they
+  // are accounted link faults; without, they fail the link.
+  uint32_t frames_damaged_past_crc = 0;
   bool disconnected = false;
   bool fault_injection = false;  // a FaultTransport was in the link
   uint64_t faults_injected = 0;

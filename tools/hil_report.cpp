@@ -199,12 +199,20 @@ Check link_check(const SetResult& r) {
                 l.frames_lost - l.frames_lost_accounted);
     if (why.empty() && l.frames_lost > 0 && !l.fault_injection)
       why = fmt("%u frames lost without fault injection", l.frames_lost);
+    if (why.empty() && l.frames_damaged_past_crc > 0 && !l.fault_injection)
+      why = fmt("%u FRAMEs damaged past the CRC-16 without fault injection",
+                l.frames_damaged_past_crc);
     if (why.empty()) why = "link fault";
     c.message = why + "; " + counts;
   } else {
     c.message = counts;
   }
   if (!reasons.empty()) c.message += "; lost: " + reasons;
+  if (l.frames_damaged_past_crc > 0)
+    c.message +=
+        fmt("; %u FRAMEs damaged past the CRC-16 (the re-run of the block gave the golden "
+            "frame)",
+            l.frames_damaged_past_crc);
   if (l.fault_injection)
     c.message += fmt("; %llu faults injected", static_cast<unsigned long long>(l.faults_injected));
   return c;
@@ -740,6 +748,17 @@ std::string set_folder_name(const hil::SetResult& r) {
 // ---------------------------------------------------------------------------------------------
 // JSON
 // ---------------------------------------------------------------------------------------------
+namespace {
+// How the frames that differed from their golden frame came out of the re-run of their blocks.
+nlohmann::json recheck_json(const SetResult& r) {
+  size_t n[4] = {0, 0, 0, 0};
+  for (const auto& rec : r.records) ++n[static_cast<size_t>(rec.recheck)];
+  return {{"reproduced", n[static_cast<size_t>(hil::FrameRecord::Recheck::Reproduced)]},
+          {"not_reproduced", n[static_cast<size_t>(hil::FrameRecord::Recheck::NotReproduced)]},
+          {"no_answer", n[static_cast<size_t>(hil::FrameRecord::Recheck::NoAnswer)]}};
+}
+}  // namespace
+
 nlohmann::json set_result_json(const hil::SetResult& r) {
   const auto& t = r.timing;
   const auto& a = r.accuracy;
@@ -786,7 +805,8 @@ nlohmann::json set_result_json(const hil::SetResult& r) {
         {"ok", r.frames_mismatched == 0 && r.divergences.empty()},
         {"first_divergence",
          r.divergences.empty() ? nlohmann::json(nullptr) : divergence_json(r.divergences.front())},
-        {"divergences", divs}}},
+        {"divergences", divs},
+        {"recheck", recheck_json(r)}}},
       {"timing",
        {{"period_checked", t.period_checked},
         {"periods", t.periods},
@@ -846,6 +866,7 @@ nlohmann::json set_result_json(const hil::SetResult& r) {
           {"bytes_sent", l.host.bytes_sent},
           {"bytes_received", l.host.bytes_received}}},
         {"board_status", l.board_status ? status_json(*l.board_status) : nlohmann::json(nullptr)},
+        {"frames_damaged_past_crc", l.frames_damaged_past_crc},
         {"nak_fifo_full", l.nak_fifo_full},
         {"naks_other", l.naks_other},
         {"timeouts", l.timeouts},

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <vector>
 
+#include "firmware/core/protocol.hpp"
 #include "pty_pair.hpp"
 
 namespace hc::hil {
@@ -155,6 +156,38 @@ TEST(FaultTransportTest, StallsAndDelaysAreRecordedAndTakeTheirTime) {
   EXPECT_GE(std::chrono::steady_clock::now() - t0, 45ms);
   EXPECT_EQ(f.counts().stall, 2u);
   EXPECT_EQ(p.slave->read_bytes(2, 1000ms), (std::vector<uint8_t>{1, 2}));
+}
+
+TEST(FaultTransportTest, AnEscapedFrameIsDamagedWithAValidCrcOnceAndTheRestPassUntouched) {
+  auto p = test::make_pty_pair();
+  FaultConfig c;
+  c.escape_frames = {3};
+  FaultTransport f(std::move(p.master), c);
+  std::vector<uint8_t> sent;
+  const uint32_t index[6] = {0, 1, 3, 2, 3, 4};  // frame 3 twice: damaged the first time only
+  for (uint32_t i = 0; i < 6; ++i) {
+    proto::FrameMsg m{};
+    m.frame_index = index[i];
+    m.carrier[0].x_um = 1000 + static_cast<int32_t>(i);
+    uint8_t wire[proto::kMaxWireFrame];
+    const uint16_t n = proto::encode_frame(m, static_cast<uint16_t>(i), wire, sizeof wire);
+    sent.insert(sent.end(), wire, wire + n);
+  }
+  p.slave->write(sent);
+  const auto got = f.read_bytes(sent.size(), 2000ms);
+  ASSERT_EQ(got.size(), sent.size());  // the same length: COBS and CRC re-done in place
+  proto::Decoder d(proto::kSideHost);
+  std::vector<proto::FrameMsg> frames;
+  for (uint8_t b : got) {
+    proto::FrameMsg m{};
+    if (d.push(b) && proto::parse_frame(d.payload(), d.payload_len(), &m)) frames.push_back(m);
+  }
+  ASSERT_EQ(frames.size(), 6u);
+  EXPECT_EQ(d.counters().crc, 0u);  // it passes the CRC check
+  for (uint32_t i = 0; i < 6; ++i)
+    EXPECT_EQ(frames[i].carrier[0].x_um, (1000 + static_cast<int32_t>(i)) ^ (i == 2 ? 1 : 0)) << i;
+  EXPECT_EQ(f.escaped_frames(), std::vector<uint32_t>{3});
+  EXPECT_TRUE(f.events().empty());
 }
 
 TEST(FaultTransportTest, RejectsImpossibleProbabilities) {

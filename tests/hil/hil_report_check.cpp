@@ -689,3 +689,15 @@ TEST(HilReportTest, ASummaryWrittenWhileASetRunsNeverReadsAsAPass) {
   hc::tools::print_summary(console, {first, running});
   EXPECT_NE(console.str().find("incomplete*"), std::string::npos) << console.str();
 }
+
+TEST(HilReportTest, AFrameDamagedPastTheCrcIsNamedInTheLinkCheck) {
+  SetResult s = passing();
+  s.link.frames_damaged_past_crc = 1;
+  s.link.ok = false;
+  s.verdict = Verdict::Link;
+  const json j = hc::tools::set_result_json(s);
+  EXPECT_EQ(j["link"]["frames_damaged_past_crc"], 1);
+  const std::string m = j["checks"]["link"]["message"];
+  EXPECT_EQ(m.rfind("1 FRAMEs damaged past the CRC-16 without fault injection", 0), 0u) << m;
+  EXPECT_TRUE(j["bit_exact"]["recheck"].is_object());
+}
