@@ -66,8 +66,9 @@ FaultTransport::FaultTransport(std::unique_ptr<Transport> inner, const FaultConf
 
 size_t FaultTransport::mangle(const uint8_t* data, size_t n, bool written,
                               std::vector<uint8_t>& out) {
-  const bool faulty = cfg_.direction == FaultConfig::Direction::Both ||
-                      (written == (cfg_.direction == FaultConfig::Direction::Write));
+  const bool faulty =
+      byte_faults_ && (cfg_.direction == FaultConfig::Direction::Both ||
+                       written == (cfg_.direction == FaultConfig::Direction::Write));
   prng::Xoshiro256ss& rng = written ? rng_write_ : rng_read_;
   uint64_t& off = offset_[written ? 0 : 1];
   std::lock_guard<std::mutex> l(mu_);

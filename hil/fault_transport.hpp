@@ -27,6 +27,7 @@
 #ifndef HC_HIL_FAULT_TRANSPORT_HPP
 #define HC_HIL_FAULT_TRANSPORT_HPP
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -88,6 +89,9 @@ class FaultTransport final : public Transport {
   std::vector<FaultEvent> events() const;
   FaultCounts counts() const;
   std::vector<uint32_t> escaped_frames() const;  // frame_index of each FRAME rewritten so far
+  // Byte faults on (the default) or off from here on (e.g. a clean set after a faulty one in one
+  // session); off draws nothing, so a run stays reproducible from the seed and the switch points.
+  void set_byte_faults(bool on) { byte_faults_ = on; }
   Transport& inner() { return *inner_; }
 
   // What the other end receives when `original` goes through the faults `events` (of the one
@@ -111,6 +115,7 @@ class FaultTransport final : public Transport {
   uint64_t t_drop_, t_flip_, t_insert_, t_dup_, t_stall_;  // cumulative thresholds in 2^64
   prng::Xoshiro256ss rng_write_, rng_read_, rng_stall_;
   uint64_t offset_[2] = {0, 0};  // [written ? 0 : 1]
+  std::atomic<bool> byte_faults_{true};
   std::deque<uint8_t> read_pending_;
   std::vector<uint8_t> frame_;  // rewriter: bytes since the last 0x00
   std::vector<uint32_t> escaped_;

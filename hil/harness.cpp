@@ -72,6 +72,26 @@ RealtimeFeed::Decision RealtimeFeed::on_frame(const Frame& f) {
 
 namespace {
 
+// What the host's counters counted since `before` (they run for the whole session).
+LinkCounters counters_since(const LinkCounters& now, const LinkCounters& before) {
+  LinkCounters d = now;
+  d.rx.ok -= before.rx.ok;
+  d.rx.crc -= before.rx.crc;
+  d.rx.truncated -= before.rx.truncated;
+  d.rx.malformed -= before.rx.malformed;
+  d.rx.oversized -= before.rx.oversized;
+  d.rx.unknown_type -= before.rx.unknown_type;
+  d.rx.bad_length -= before.rx.bad_length;
+  d.board_seq_missing -= before.board_seq_missing;
+  d.board_seq_gaps -= before.board_seq_gaps;
+  d.board_seq_repeats -= before.board_seq_repeats;
+  d.retries -= before.retries;
+  d.naks -= before.naks;
+  d.bytes_sent -= before.bytes_sent;
+  d.bytes_received -= before.bytes_received;
+  return d;
+}
+
 bool parse_frame_msg(const Message& m, p::FrameMsg* f) {
   return m.type == p::msg::kFrame &&
          p::parse_frame(m.payload.data(), static_cast<uint16_t>(m.payload.size()), f);
@@ -130,8 +150,9 @@ bool compare_golden(const Stimulus& st, const FrameRecord& rec,
 
 // Lockstep: a window of blocks in flight; frames come back in order.
 void run_lockstep(Session& s, const Stimulus& st, const HarnessOptions& o, SetResult& r,
-                  size_t total, RecordSink& sink) {
+                  LinkCounters& start, size_t total, RecordSink& sink) {
   s.set_mode(p::kModeHilLockstep, true);
+  start = s.counters();  // the board's counters were reset with the mode: the host's from here
   std::deque<uint32_t> inflight;
   size_t next = 0, finalised = 0;
   std::vector<double> sent_at(total, 0.0);
@@ -210,8 +231,9 @@ void run_lockstep(Session& s, const Stimulus& st, const HarnessOptions& o, SetRe
 
 // Real time: prefill, then RealtimeFeed's blocks on every FRAME; the board's clock paces the run.
 void run_realtime(Session& s, const Stimulus& st, const HarnessOptions& o, SetResult& r,
-                  size_t total, RecordSink& sink) {
+                  LinkCounters& start, size_t total, RecordSink& sink) {
   s.set_mode(p::kModeHilRealtime, true);
+  start = s.counters();  // the board's counters were reset with the mode: the host's from here
   const size_t codes_per_block = std::max<size_t>(1, st.blocks[0].h.count);
   const size_t fifo_blocks = r.board.hello.fifo_capacity / codes_per_block;
   const size_t target =
@@ -515,18 +537,27 @@ void check_link(SetResult& r, const HarnessOptions& o) {
         block_frames_sent > l.frames_received ? block_frames_sent - l.frames_received : 0;
     const uint32_t board_rx_errors = s.rx_crc + s.rx_truncated + s.rx_malformed + s.rx_oversized +
                                      s.rx_unknown_type + s.rx_bad_length;
-    const bool in_explained = lost_in == 0 || board_rx_errors > 0 || s.block_gaps > 0;
-    const bool out_explained =
-        lost_out == 0 || l.host.rx_dropped() > 0 || l.host.board_seq_missing >= lost_out;
-    // Only the losses a counter saw count as accounted for, and never more than were lost.
-    const uint32_t explained = (in_explained ? lost_in : 0) + (out_explained ? lost_out : 0);
-    consistent = lost_in + lost_out == l.frames_lost;
+    // Loss by loss, on this set's counters only (the board's reset at the stream's start, the
+    // host's counted from then): a block the board never got is covered by one missing index
+    // of its gap counter, or, past the last block it got (no later index to show the gap), by
+    // one of its receive errors; a FRAME the host never got by one missing board seq number.
+    // Blocks the board dropped with its FIFO full are counted by the board itself.
+    const uint32_t by_gap = std::min(lost_in, s.block_gaps);
+    const uint32_t in_covered = by_gap + std::min(lost_in - by_gap, board_rx_errors);
+    const uint32_t out_covered = std::min(lost_out, l.host.board_seq_missing);
+    const uint32_t dropped = s.fifo_overflows;
+    const uint32_t explained = in_covered + out_covered + dropped;
+    consistent = lost_in + lost_out + dropped == l.frames_lost;
     l.frames_lost_accounted = std::min(l.frames_lost, explained);
     if (!consistent)
       r.notes.push_back("link: the board's counters give " + std::to_string(lost_in + lost_out) +
                         " losses for " + std::to_string(l.frames_lost) + " frames lost");
-    r.notes.push_back("link: " + std::to_string(lost_in) + " blocks not received by the board, " +
-                      std::to_string(lost_out) + " board frames not received by the host");
+    r.notes.push_back(
+        "link: " + std::to_string(lost_in) + " blocks not received by the board (" +
+        std::to_string(in_covered) + " covered by its gap and receive-error counts), " +
+        std::to_string(lost_out) + " board frames not received by the host (" +
+        std::to_string(out_covered) + " covered by missing seq numbers)" +
+        (dropped ? ", " + std::to_string(dropped) + " blocks dropped, FIFO full" : std::string()));
   }
   if (l.frames_damaged_past_crc > 0)
     r.notes.push_back("link: " + std::to_string(l.frames_damaged_past_crc) +
@@ -640,12 +671,14 @@ SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
   r.records.resize(total);
   for (size_t i = 0; i < total; ++i) r.records[i].frame_index = static_cast<uint32_t>(i);
   RecordSink sink{r, o};
+  // This set's own link: the host's counters from its stream on (the board's are reset then).
+  LinkCounters start = session.counters();
   try {
     configure(session, st);
     if (o.mode == HilMode::Realtime)
-      run_realtime(session, st, o, r, total, sink);
+      run_realtime(session, st, o, r, start, total, sink);
     else
-      run_lockstep(session, st, o, r, total, sink);
+      run_lockstep(session, st, o, r, start, total, sink);
     // Stop the board's clock first, so that STATUS counts every FRAME it will send; the FIFO's
     // drain frames that came meanwhile are counted, not lost.
     session.set_mode(p::kModeIdle, false);
@@ -667,7 +700,7 @@ SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
       }
     }
     r.link.board_status = session.get_status();
-    r.link.host = session.counters();  // the stream's, before the re-runs
+    r.link.host = counters_since(session.counters(), start);  // before the re-runs
     recheck_mismatches(session, st, o, r);
   } catch (const Interrupted&) {
     r.link.failure = "interrupted (Ctrl-C): the run is incomplete";
@@ -686,7 +719,7 @@ SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
   }
   sink.final_ = true;
   sink.upto(total);
-  if (!r.link.board_status) r.link.host = session.counters();
+  if (!r.link.board_status) r.link.host = counters_since(session.counters(), start);
   evaluate(r, st, o);
   r.complete = r.link.failure.empty();
   return r;

@@ -183,5 +183,32 @@ TEST(LockstepHil, AGenuineMismatchReproducesAndIsStillAMismatch) {
   EXPECT_EQ(r.verdict, Verdict::Mismatch);
 }
 
+TEST(LockstepHil, EachSetIsAccountedOnItsOwnCounters) {
+  // Two sets in one session: the first over a link flipping 1 % of the bytes, the second over a
+  // clean one. The second's link figures are its own: no error, no gap, no loss of the first's.
+  Bench b(false, flips(0.01, 3));
+  HarnessOptions o;
+  o.max_frames = 60;
+  o.lockstep_in_flight = 2;
+  o.fault_injection = true;
+  const SetResult first = b.run(lighting_dark(), o);
+  ASSERT_TRUE(first.complete) << first.link.failure;
+  EXPECT_GT(first.link.frames_lost, 0u);
+  EXPECT_GT(first.link.host.rx_dropped(), 0u);
+  EXPECT_EQ(first.link.frames_lost_accounted, first.link.frames_lost);
+  EXPECT_EQ(first.verdict, Verdict::Pass);
+  b.link->set_byte_faults(false);
+  o.fault_injection = false;
+  const SetResult second = b.run(lighting_dark(), o);
+  ASSERT_TRUE(second.complete) << second.link.failure;
+  EXPECT_EQ(second.link.host.rx_dropped(), 0u);
+  EXPECT_EQ(second.link.host.board_seq_missing, 0u);
+  EXPECT_EQ(second.link.host.retries, 0u);
+  EXPECT_EQ(second.link.frames_lost, 0u);
+  // Its own FRAMEs and the replies to its few requests, not the first set's messages too.
+  EXPECT_LT(second.link.host.rx.ok, second.link.frames_received + 10u);
+  EXPECT_EQ(second.verdict, Verdict::Pass);
+}
+
 }  // namespace
 }  // namespace hc::hil

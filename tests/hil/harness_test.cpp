@@ -145,6 +145,28 @@ TEST(HarnessTest, WithFaultInjectionLossesPassOnlyWhenTheCountersExplainThem) {
   EXPECT_EQ(r.verdict, Verdict::Link);
 }
 
+TEST(HarnessTest, OneBoardReceiveErrorCoversOneLostBlockNotFive) {
+  HarnessOptions o;
+  o.fault_injection = true;
+  SetResult r = perfect_run(xy_table(), 100);
+  for (size_t i = 95; i < 100; ++i) r.records[i].received = false;  // the last five blocks
+  r.link.board_status->blocks_received = 95;
+  r.link.board_status->frames_sent = 95;
+  r.link.board_status->rx_crc = 1;  // one damaged frame seen: it covers one of the five
+  evaluate(r, xy_table(), o);
+  EXPECT_EQ(r.link.frames_lost, 5u);
+  EXPECT_EQ(r.link.frames_lost_accounted, 1u);
+  EXPECT_EQ(r.verdict, Verdict::Link);
+  // Five missing indices (blocks lost before later ones arrived) cover five.
+  for (size_t i = 95; i < 100; ++i) r.records[i].received = true;
+  for (size_t i = 40; i < 45; ++i) r.records[i].received = false;
+  r.link.board_status->rx_crc = 0;
+  r.link.board_status->block_gaps = 5;
+  evaluate(r, xy_table(), o);
+  EXPECT_EQ(r.link.frames_lost_accounted, 5u);
+  EXPECT_EQ(r.verdict, Verdict::Pass);
+}
+
 TEST(HarnessTest, LockstepCyclesOverTheBudgetAreATimingFailure) {
   SetResult r = perfect_run(xy_table(), 100);
   r.records[3].board.cycles = 16001;
