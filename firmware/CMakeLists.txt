@@ -93,13 +93,13 @@ hc_avr_executable(hypercube_fw ${CMAKE_CURRENT_LIST_DIR}/main.cpp)
 # `simavr -m atmega2560 -f 16000000 build/fw/frame_cycles_bench.elf`, docs/firmware.md).
 hc_avr_executable(frame_cycles_bench ${CMAKE_CURRENT_LIST_DIR}/frame_cycles_bench.cpp)
 
-# Flash through the Mega's stk500v2 bootloader; time-limited (avrdude spins on a missing port).
+# Flash through the Mega's stk500v2 bootloader (tools/flash.sh): a missing or unusable port fails
+# at once naming it; avrdude itself is time-limited (it spins on a port where nothing answers).
 if(HC_AVRDUDE)
   add_custom_target(flash
-                    COMMAND timeout ${HC_AVRDUDE_TIMEOUT} ${HC_AVRDUDE} -p atmega2560 -c wiring
-                            -P ${PORT} -b 115200 -D
-                            -U flash:w:${CMAKE_CURRENT_BINARY_DIR}/hypercube_fw.hex:i
+                    COMMAND ${HC_REPO_ROOT}/tools/flash.sh ${HC_AVRDUDE} ${PORT}
+                            ${CMAKE_CURRENT_BINARY_DIR}/hypercube_fw.hex ${HC_AVRDUDE_TIMEOUT}
                     DEPENDS hypercube_fw
-                    COMMENT "Flashing hypercube_fw.hex to ${PORT} (timeout ${HC_AVRDUDE_TIMEOUT} s)"
+                    COMMENT "Flashing hypercube_fw.hex (port ${PORT} unless HC_FLASH_PORT is set)"
                     USES_TERMINAL VERBATIM)
 endif()
