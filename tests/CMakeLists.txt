@@ -14,6 +14,20 @@ foreach(manifest IN LISTS HC_VECTOR_MANIFESTS)
   set_tests_properties(vectors.verify.${name} PROPERTIES LABELS vectors TIMEOUT 300)
 endforeach()
 if(HC_CHAIN_ONLY)
+  # Every set regenerated on this platform from its scenario, byte for byte the committed one (the
+  # world model's libm included, docs/vectors.md, "Portability").
+  foreach(manifest IN LISTS HC_VECTOR_MANIFESTS)
+    get_filename_component(dir ${manifest} DIRECTORY)
+    get_filename_component(name ${dir} NAME)
+    if(EXISTS ${PROJECT_SOURCE_DIR}/vectors/scenarios/${name}.toml)
+      add_test(NAME vectors.regenerate.${name}
+               COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vectors/regenerate_check.sh
+                       ${PROJECT_SOURCE_DIR}/vectors/scenarios/${name}.toml ${dir}
+                       ${CMAKE_CURRENT_BINARY_DIR}/regen/${name}
+                       ${CMAKE_CROSSCOMPILING_EMULATOR} $<TARGET_FILE:hc_gen>)
+      set_tests_properties(vectors.regenerate.${name} PROPERTIES LABELS vectors TIMEOUT 300)
+    endif()
+  endforeach()
   return()  # everything below needs the full build
 endif()
 
@@ -88,9 +102,10 @@ endif()
 # One set regenerated from its scenario must come out byte for byte identical.
 if(EXISTS ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table/manifest.json)
   add_test(NAME vectors.regenerate.xy_table
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vectors/regenerate_check.sh $<TARGET_FILE:hypercube>
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vectors/regenerate_check.sh
                    ${PROJECT_SOURCE_DIR}/vectors/scenarios/xy_table.toml
-                   ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table ${CMAKE_CURRENT_BINARY_DIR}/regen)
+                   ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table ${CMAKE_CURRENT_BINARY_DIR}/regen
+                   $<TARGET_FILE:hypercube> gen)
   set_tests_properties(vectors.regenerate.xy_table PROPERTIES LABELS vectors TIMEOUT 300)
 endif()
 

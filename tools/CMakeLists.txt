@@ -12,10 +12,14 @@ add_executable(hc_digest ${CMAKE_CURRENT_SOURCE_DIR}/digest.cpp
                          ${CMAKE_CURRENT_SOURCE_DIR}/digest_main/digest_main.cpp)
 target_include_directories(hc_digest PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(hc_digest PRIVATE hc_dsp hc_warnings)
-# `hypercube verify` alone: the chain, the vector-set code and the firmware core, nothing of the
-# HIL or plotting (the cross build's vector suite, preset aarch64).
-add_executable(hc_verify ${CMAKE_CURRENT_SOURCE_DIR}/vectors_cmd.cpp
-                         ${CMAKE_CURRENT_SOURCE_DIR}/plot.cpp
-                         ${CMAKE_CURRENT_SOURCE_DIR}/verify_main/verify_main.cpp)
-target_include_directories(hc_verify PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(hc_verify PRIVATE hc_dsp hc_sim CLI11::CLI11 nlohmann_json::nlohmann_json hc_warnings)
+# `hypercube gen` and `hypercube verify` alone: the chain, the vector-set code and the firmware
+# core, nothing of the HIL or plotting (the cross build's vector suite, preset aarch64).
+add_library(hc_vectors_cmd OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/vectors_cmd.cpp
+                                  ${CMAKE_CURRENT_SOURCE_DIR}/plot.cpp)
+target_include_directories(hc_vectors_cmd PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hc_vectors_cmd PUBLIC hc_dsp hc_sim CLI11::CLI11 nlohmann_json::nlohmann_json
+                                     PRIVATE hc_warnings)
+foreach(name gen verify)
+  add_executable(hc_${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}_main/${name}_main.cpp)
+  target_link_libraries(hc_${name} PRIVATE hc_vectors_cmd hc_warnings)
+endforeach()

@@ -9,7 +9,7 @@
 #include "tools/command.hpp"
 #include "tools/demo.hpp"
 #include "tools/vectors_cmd.hpp"
-#include "tools/verify_options.hpp"
+#include "tools/vectors_options.hpp"
 
 namespace hc::tools {
 
@@ -47,25 +47,7 @@ int main(int argc, char** argv) {
 
   hc::tools::GenOptions gen;
   auto* gc = app.add_subcommand("gen", "Generate vector sets from scenario files");
-  gc->add_option("scenarios", gen.scenarios, "Scenario files (TOML)")
-      ->required()
-      ->check(CLI::ExistingFile);
-  gc->add_option("-o,--out", gen.out,
-                 "The set's folder (one scenario), or the parent folder of one set per scenario")
-      ->required();
-  uint64_t seed = 0;
-  double duration = 0;
-  auto* seed_opt = gc->add_option("--seed", seed, "Override scenario.seed");
-  auto* dur_opt = gc->add_option("--duration", duration, "Override scenario.duration_s (s)")
-                      ->check(CLI::Range(0.01, 600.0));
-  gc->add_option("--set", gen.overrides, "Override any scenario key: --set chain.lockin.lpf_hz=80");
-  gc->add_flag("--overwrite", gen.overwrite, "Replace an existing set");
-  gc->add_option("--note", gen.note,
-                 "Why the set is (re)generated; recorded in the manifest (required with "
-                 "--overwrite of a committed set by convention)");
-  bool gen_quiet = false;
-  gc->add_flag("--quiet", gen_quiet, "No progress on stderr");
-  gc->add_option("-j,--jobs", gen.jobs, "Scenarios generated in parallel")->capture_default_str();
+  hc::tools::add_gen_options(*gc, gen);
 
   hc::tools::VerifyOptions ver;
   auto* vc =
@@ -96,9 +78,6 @@ int main(int argc, char** argv) {
       return hc::tools::run_demo(demo);
     }
     if (gc->parsed()) {
-      if (*seed_opt) gen.seed = seed;
-      if (*dur_opt) gen.duration_s = duration;
-      gen.progress = !gen_quiet;
       return hc::tools::run_gen(gen);
     }
     if (vc->parsed()) {

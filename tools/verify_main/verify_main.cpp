@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <exception>
 
-#include "tools/verify_options.hpp"
+#include "tools/vectors_options.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"hc_verify: re-run every bit-exact block of vector sets and compare"};
