@@ -7,6 +7,9 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <cstdio>
+#include <exception>
+#include <string>
 
 #include "tools/vectors_cmd.hpp"
 
@@ -45,6 +48,27 @@ inline void add_verify_options(CLI::App& cmd, VerifyOptions& o) {
   cmd.add_flag_callback(
       "--quiet", [&o] { o.progress = false; }, "No progress on stderr");
   cmd.add_option("-j,--jobs", o.jobs, "Sets verified in parallel")->capture_default_str();
+}
+
+// main() of hc_gen and hc_verify: parse with `add`, then `run`. Bad input (a bad option or value,
+// an exception) is exit 2, as in `hypercube gen|verify`; --help is 0.
+template <typename Options>
+int vectors_main(int argc, char** argv, const char* name, const char* description,
+                 void (*add)(CLI::App&, Options&), int (*run)(const Options&)) {
+  CLI::App app{std::string(name) + ": " + description};
+  Options o;
+  add(app, o);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    return run(o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", name, e.what());
+    return 2;
+  }
 }
 
 }  // namespace hc::tools
