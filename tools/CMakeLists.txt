@@ -1,8 +1,24 @@
+# `hypercube gen` and `hypercube verify` (and the plots' atomic file writes), also linked alone
+# into hc_gen and hc_verify: the chain, the vector-set code and the firmware core, nothing of the
+# HIL or plotting (the cross build's vector suite, preset aarch64).
+set(HC_VECTORS_CMD_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/vectors_cmd.cpp
+                           ${CMAKE_CURRENT_SOURCE_DIR}/plot.cpp)
+add_library(hc_vectors_cmd OBJECT ${HC_VECTORS_CMD_SOURCES})
+target_include_directories(hc_vectors_cmd PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hc_vectors_cmd PUBLIC hc_dsp hc_sim CLI11::CLI11 nlohmann_json::nlohmann_json
+                                     PRIVATE hc_warnings)
+foreach(name gen verify)
+  add_executable(hc_${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}_main/${name}_main.cpp)
+  target_link_libraries(hc_${name} PRIVATE hc_vectors_cmd hc_warnings)
+endforeach()
+
 if(NOT HC_CHAIN_ONLY)
   file(GLOB HC_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  list(REMOVE_ITEM HC_TOOL_SOURCES ${HC_VECTORS_CMD_SOURCES})  # compiled once, in hc_vectors_cmd
   add_executable(hypercube ${HC_TOOL_SOURCES})
   target_compile_definitions(hypercube PRIVATE HC_VERSION="${PROJECT_VERSION}")
-  target_link_libraries(hypercube PRIVATE hc_dsp hc_sim CLI11::CLI11 nlohmann_json::nlohmann_json hc_warnings)
+  target_link_libraries(hypercube PRIVATE hc_vectors_cmd hc_dsp hc_sim CLI11::CLI11
+                                          nlohmann_json::nlohmann_json hc_warnings)
   if(TARGET hc_hil)
     target_link_libraries(hypercube PRIVATE hc_hil)
   endif()
@@ -12,14 +28,3 @@ add_executable(hc_digest ${CMAKE_CURRENT_SOURCE_DIR}/digest.cpp
                          ${CMAKE_CURRENT_SOURCE_DIR}/digest_main/digest_main.cpp)
 target_include_directories(hc_digest PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(hc_digest PRIVATE hc_dsp hc_warnings)
-# `hypercube gen` and `hypercube verify` alone: the chain, the vector-set code and the firmware
-# core, nothing of the HIL or plotting (the cross build's vector suite, preset aarch64).
-add_library(hc_vectors_cmd OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/vectors_cmd.cpp
-                                  ${CMAKE_CURRENT_SOURCE_DIR}/plot.cpp)
-target_include_directories(hc_vectors_cmd PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hc_vectors_cmd PUBLIC hc_dsp hc_sim CLI11::CLI11 nlohmann_json::nlohmann_json
-                                     PRIVATE hc_warnings)
-foreach(name gen verify)
-  add_executable(hc_${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}_main/${name}_main.cpp)
-  target_link_libraries(hc_${name} PRIVATE hc_vectors_cmd hc_warnings)
-endforeach()
