@@ -10,6 +10,10 @@ target_link_libraries(hc_vectors_cmd PUBLIC hc_dsp hc_sim CLI11::CLI11 nlohmann_
 foreach(name gen verify)
   add_executable(hc_${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}_main/${name}_main.cpp)
   target_link_libraries(hc_${name} PRIVATE hc_vectors_cmd hc_warnings)
+  # Host builds have `hypercube`; their CTests never run these (`--target hc_gen` builds one).
+  if(NOT HC_CHAIN_ONLY)
+    set_target_properties(hc_${name} PROPERTIES EXCLUDE_FROM_ALL ON)
+  endif()
 endforeach()
 
 if(NOT HC_CHAIN_ONLY)
