@@ -1,6 +1,7 @@
 #include "hil/stimulus.hpp"
 
 #include <filesystem>
+#include <set>
 
 namespace hc::hil {
 
@@ -8,11 +9,10 @@ namespace p = hc::proto;
 
 namespace {
 
-std::string set_name(const vec::VectorSet& set, const std::string& dir) {
-  const auto& m = set.manifest();
-  if (m.contains("scenario") && m["scenario"].contains("name") && m["scenario"]["name"].is_string())
-    return m["scenario"]["name"].get<std::string>();
-  return std::filesystem::path(dir).filename().string();
+std::string folder_name(std::string dir) {
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  const std::string n = std::filesystem::path(dir).filename().string();
+  return n.empty() || n == "." || n == ".." ? std::string("set") : n;
 }
 
 double number_at(const nlohmann::json& j, const char* a, const char* b, const std::string& where) {
@@ -28,7 +28,7 @@ Stimulus load_stimulus(const std::string& dir) {
     const vec::VectorSet set(dir);
     Stimulus s;
     s.dir = dir;
-    s.name = set_name(set, dir);
+    s.name = folder_name(dir);
     const std::string where = dir + "/manifest.json";
     if (!set.manifest().contains("firmware") || !set.has("frames"))
       throw StimulusError(dir + ": no golden frames (manifest 'firmware' object, frames.csv): " +
@@ -85,11 +85,7 @@ Stimulus load_stimulus(const std::string& dir) {
                               "; the firmware's schedule "
                               "expects frame " +
                               std::to_string(f) + " channel " + std::to_string(i % fw::kChannels));
-        const int64_t code = adc.at(r, c_code);
-        if (code < 0 || code > 1023)
-          throw StimulusError(dir + ": adc.csv row " + std::to_string(r + 2) + ": code " +
-                              std::to_string(code) + " is not a 10-bit code");
-        b.codes[i] = static_cast<uint16_t>(code);
+        b.codes[i] = static_cast<uint16_t>(adc.at(r, c_code));  // 0..1023: VectorSet::load
       }
     }
     if (s.truth.rows() != frames)
@@ -115,6 +111,18 @@ Stimulus load_stimulus(const std::string& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw StimulusError(dir + "/manifest.json: " + e.what());
   }
+}
+
+std::vector<std::string> set_output_names(const std::vector<std::string>& dirs) {
+  std::vector<std::string> out;
+  std::set<std::string> taken;
+  for (const std::string& d : dirs) {
+    const std::string base = folder_name(d);
+    std::string n = base;
+    for (int k = 2; !taken.insert(n).second; ++k) n = base + "-" + std::to_string(k);
+    out.push_back(n);
+  }
+  return out;
 }
 
 proto::CarrierResult golden_carrier(const Stimulus& s, size_t frame, int carrier) {

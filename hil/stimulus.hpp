@@ -29,7 +29,7 @@ class StimulusError : public std::runtime_error {
 };
 
 struct Stimulus {
-  std::string name;  // the set's scenario name (else the folder's name)
+  std::string name;  // the set's folder name: names its outputs (frame log, report, summary)
   std::string dir;
   sim::FirmwareSetup setup;    // the manifest's firmware object
   proto::DeviceConfig config;  // setup.config + heading from the host, boot idle, default map
@@ -48,6 +48,11 @@ struct Stimulus {
 // Loads and checks a set (vec::VectorSet: checksums, format version). Throws StimulusError
 // (wrapping VectorSetError's message) naming the set.
 Stimulus load_stimulus(const std::string& dir);
+
+// The names of a run's sets in its outputs (frame logs, report sections, summary entries): each
+// set's folder name, made unique within the run ("robot", "robot-2", in order), since two sets
+// of one scenario name, or two folders of one name, must not overwrite each other's frame log.
+std::vector<std::string> set_output_names(const std::vector<std::string>& dirs);
 
 // The golden frame of block i as a FRAME's carrier results (the fields the harness compares).
 proto::CarrierResult golden_carrier(const Stimulus& s, size_t frame, int carrier);

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdarg>
@@ -16,6 +17,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 extern "C" {
 #include <avr_adc.h>
@@ -123,25 +125,135 @@ void check_pin_events(const std::vector<PinEvent>& events) {
   for (const auto& e : events) check_drive_pin(e.pin);
 }
 
+// Names of the signatures (avr-libc's SIGNATURE_0..2) of the AVRs an ELF for a Mega is most
+// often confused with.
+std::string mcu_of_signature(const uint8_t sig[3]) {
+  static const struct {
+    uint8_t s[3];
+    const char* name;
+  } kKnown[] = {{{0x1E, 0x98, 0x01}, "ATmega2560"}, {{0x1E, 0x98, 0x02}, "ATmega2561"},
+                {{0x1E, 0x97, 0x03}, "ATmega1280"}, {{0x1E, 0x97, 0x05}, "ATmega1284P"},
+                {{0x1E, 0x95, 0x0F}, "ATmega328P"}, {{0x1E, 0x95, 0x14}, "ATmega328"},
+                {{0x1E, 0x95, 0x87}, "ATmega32U4"}, {{0x1E, 0x94, 0x0B}, "ATmega168P"},
+                {{0x1E, 0x94, 0x06}, "ATmega168"},  {{0x1E, 0x93, 0x0F}, "ATmega88P"}};
+  for (const auto& k : kKnown)
+    if (std::memcmp(k.s, sig, 3) == 0) return k.name;
+  return "an unknown AVR";
+}
+
+std::string hex3(const uint8_t b[3]) {
+  char t[16];
+  std::snprintf(t, sizeof t, "%02X %02X %02X", b[0], b[1], b[2]);
+  return t;
+}
+
+// avr-gcc's architecture in e_flags (EF_AVR_ARCH_MASK): the ATmega2560 is avr6.
+std::string avr_arch_name(unsigned arch) {
+  if (arch >= 100) return arch == 100 ? "avrtiny" : "avrxmega" + std::to_string(arch - 100);
+  return "avr" + std::to_string(arch);
+}
+
+// Checks that `path` is an AVR ELF built for the board simavr emulates (the ATmega2560), before
+// anything is loaded: an ELF for another AVR would run in the emulated Mega with the wrong
+// registers and vectors and only time out later. The MCU is read from the ELF's own record:
+// simavr's .mmcu section (AVR_MCU(), its name tag) or avr-libc's .signature section
+// (<avr/signature.h>: SIGNATURE_2, SIGNATURE_1, SIGNATURE_0); without either, from the
+// architecture avr-gcc writes into e_flags (avr6 for the ATmega2560; avr5 is the ATmega328P's).
 void check_elf(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec))
     throw VBoardError("firmware ELF " + path + ": no such file (build the firmware first)");
   if (!std::filesystem::is_regular_file(path, ec))
     throw VBoardError("firmware ELF " + path + ": not a regular file");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec || size > (uint64_t{64} << 20))
+    throw VBoardError("firmware ELF " + path + ": over 64 MiB, not an AVR firmware ELF");
   std::ifstream f(path, std::ios::binary);
-  unsigned char h[20] = {};
-  f.read(reinterpret_cast<char*>(h), sizeof h);
-  const auto got = f.gcount();
-  if (got < 4 || !(h[0] == 0x7F && h[1] == 'E' && h[2] == 'L' && h[3] == 'F'))
+  std::vector<uint8_t> e(static_cast<size_t>(size));
+  f.read(reinterpret_cast<char*>(e.data()), static_cast<std::streamsize>(e.size()));
+  if (static_cast<uint64_t>(f.gcount()) != size)
+    throw VBoardError("firmware ELF " + path + ": read error");
+  if (e.size() < 4 || !(e[0] == 0x7F && e[1] == 'E' && e[2] == 'L' && e[3] == 'F'))
     throw VBoardError("firmware ELF " + path +
                       ": not an ELF file (no ELF magic; give the .elf, not the .hex)");
-  if (got < 20) throw VBoardError("firmware ELF " + path + ": truncated ELF header");
-  const unsigned lo = h[5] == 1 ? h[18] : h[19], hi = h[5] == 1 ? h[19] : h[18];  // EI_DATA
-  const unsigned machine = lo | (hi << 8u);
-  if (h[4] != 1 || machine != 83)  // ELFCLASS32, EM_AVR
+  if (e.size() < 52) throw VBoardError("firmware ELF " + path + ": truncated ELF header");
+  const bool le = e[5] == 1;  // EI_DATA
+  const auto u16 = [&](size_t o) -> unsigned {
+    const unsigned a = e[o], b = e[o + 1];
+    return le ? (a | (b << 8u)) : (b | (a << 8u));
+  };
+  const auto u32 = [&](size_t o) -> uint32_t {
+    return le ? (uint32_t{e[o]} | (uint32_t{e[o + 1]} << 8) | (uint32_t{e[o + 2]} << 16) |
+                 (uint32_t{e[o + 3]} << 24))
+              : (uint32_t{e[o + 3]} | (uint32_t{e[o + 2]} << 8) | (uint32_t{e[o + 1]} << 16) |
+                 (uint32_t{e[o]} << 24));
+  };
+  const unsigned machine = u16(18);
+  if (e[4] != 1 || machine != 83)  // ELFCLASS32, EM_AVR
     throw VBoardError("firmware ELF " + path + ": not an AVR ELF (e_machine " +
                       std::to_string(machine) + ", expected 83 = AVR; built with avr-gcc?)");
+  const std::string arch = avr_arch_name(u32(36) & 0x7Fu);  // e_flags & EF_AVR_ARCH_MASK
+
+  // Sections: find .mmcu and .signature.
+  const uint32_t shoff = u32(32);
+  const unsigned shentsize = u16(46), shnum = u16(48), shstrndx = u16(50);
+  std::string mmcu_name;
+  bool have_sig = false;
+  uint8_t sig[3] = {0, 0, 0};
+  const auto in_file = [&](uint64_t off, uint64_t len) { return off + len <= e.size(); };
+  if (shoff != 0 && shentsize >= 40 && shstrndx < shnum &&
+      in_file(shoff, uint64_t{shnum} * shentsize)) {
+    const size_t str_hdr = shoff + size_t{shstrndx} * shentsize;
+    const uint32_t str_off = u32(str_hdr + 16), str_size = u32(str_hdr + 20);
+    for (unsigned i = 0; i < shnum && in_file(str_off, str_size); ++i) {
+      const size_t h = shoff + size_t{i} * shentsize;
+      const uint32_t name = u32(h), off = u32(h + 16), len = u32(h + 20);
+      if (name >= str_size || !in_file(off, len)) continue;
+      const char* n = reinterpret_cast<const char*>(&e[str_off + name]);
+      const std::string sname(n, strnlen(n, str_size - name));
+      if (sname == ".signature" && len >= 3) {
+        // avr-libc stores SIGNATURE_2, SIGNATURE_1, SIGNATURE_0.
+        sig[0] = e[off + 2];
+        sig[1] = e[off + 1];
+        sig[2] = e[off];
+        have_sig = true;
+      } else if (sname == ".mmcu") {
+        // Tags {tag, len, data[len]}; tag 1 (AVR_MMCU_TAG_NAME) is the MCU's name.
+        for (size_t p = off; p + 2 <= size_t{off} + len;) {
+          const uint8_t tag = e[p], tl = e[p + 1];
+          if (tag == 0 || p + 2 + tl > size_t{off} + len) break;
+          if (tag == 1) {
+            const char* s = reinterpret_cast<const char*>(&e[p + 2]);
+            mmcu_name.assign(s, strnlen(s, tl));
+          }
+          p += 2u + tl;
+        }
+      }
+    }
+  }
+  const std::string rebuild = ": rebuild it with avr-gcc -mmcu=atmega2560";
+  if (!mmcu_name.empty()) {
+    std::string lower = mmcu_name;
+    for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (lower != "atmega2560")
+      throw VBoardError("firmware ELF " + path + ": built for the " + mmcu_name + " (.mmcu, " +
+                        arch + "), not the ATmega2560 the virtual board emulates" + rebuild);
+    return;
+  }
+  static const uint8_t kMega[3] = {0x1E, 0x98, 0x01};
+  if (have_sig) {
+    if (std::memcmp(sig, kMega, 3) != 0)
+      throw VBoardError("firmware ELF " + path + ": built for the " + mcu_of_signature(sig) +
+                        " (.signature " + hex3(sig) + ", " + arch +
+                        "), not the ATmega2560 the virtual board emulates (" + hex3(kMega) + ")" +
+                        rebuild);
+    return;
+  }
+  if (arch != "avr6")
+    throw VBoardError("firmware ELF " + path + ": built for " + arch +
+                      " (no .mmcu or .signature section names the MCU), not the ATmega2560's "
+                      "avr6" +
+                      rebuild);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include "dsp/estimator_ref.hpp"
 #include "sim/frames.hpp"
+#include "sim/input_file.hpp"
 #include "sim/text_fields.hpp"
 #include "sim/vector_set.hpp"
 
@@ -764,18 +765,15 @@ CalibrationFile calibration_from_json(const nlohmann::json& j, const std::string
 }
 
 CalibrationFile load_calibration_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw CalibrationError(path +
-                           ": cannot open the calibration file (does it exist? "
-                           "`hypercube calibrate` writes one)");
+  std::string text;
+  try {
+    text = read_input_file(path, "calibration file");
+  } catch (const InputFileError& e) {
+    throw CalibrationError(std::string(e.what()) + " (`hypercube calibrate` writes one)");
   }
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw CalibrationError(path + ": read error");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(s.str());
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw CalibrationError(path + ": not a JSON calibration file (" + e.what() + ")");
   }

@@ -1,5 +1,6 @@
 #include "sim/frames.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -173,17 +174,35 @@ std::vector<std::vector<int64_t>> recompute_frames(const fw::PipelineConfig& cfg
   return rows;
 }
 
+double path_z_m(const Scenario& s) {
+  const TrajectoryParams& t = s.world.trajectory;
+  if (t.kind != TrajectoryKind::Waypoints || t.waypoints.empty()) return t.center.z();
+  // A waypoint path gives its own Z (center_m does not apply to it). The firmware knows one
+  // height: a path whose Z varies needs firmware.z_m, the height the firmware is to assume.
+  double lo = t.waypoints.front()[3], hi = lo;
+  for (const auto& w : t.waypoints) {
+    lo = std::min(lo, w[3]);
+    hi = std::max(hi, w[3]);
+  }
+  if (hi - lo > 1e-6) {
+    throw ScenarioError(s.name + ": the waypoints' z_m varies from " + std::to_string(lo) + " to " +
+                        std::to_string(hi) +
+                        " m but the firmware assumes one known height: give firmware.z_m "
+                        "(the LED's height above the sensor the firmware is to use)");
+  }
+  return lo;
+}
+
 FirmwareSetup firmware_setup(const Scenario& s) {
   const FirmwareParams& p = s.firmware;
   FirmwareSetup f;
   f.config = fw::default_config();
   fw::PipelineConfig& c = f.config;
-  const double z_m =
-      std::isnan(p.z_m) ? s.world.led[0].position.z() - s.world.trajectory.center.z() : p.z_m;
+  const double z_m = std::isnan(p.z_m) ? s.world.led[0].position.z() - path_z_m(s) : p.z_m;
   if (!(z_m > 0 && z_m < 2000)) {
     throw ScenarioError(s.name + ": firmware.z_m = " + std::to_string(z_m) +
                         " m: the known height must be > 0 and < 2000 m (by default it is the "
-                        "first LED's height above trajectory.center_m)");
+                        "first LED's height above the sensor's path)");
   }
   c.z_um = static_cast<int32_t>(std::llround(z_m * 1e6));
   c.min_sum = p.min_sum;

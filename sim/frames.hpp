@@ -45,6 +45,11 @@ struct FirmwareSetup {
 // configuration the firmware would refuse (fw::check_config), naming the reason.
 FirmwareSetup firmware_setup(const Scenario& s);
 
+// The sensor's Z that firmware.z_m defaults from (docs/scenarios.md, [firmware]): the
+// trajectory's center_m, or a waypoint path's own z_m. Throws ScenarioError for a waypoint path
+// whose Z varies (by more than 1 um): then the scenario must give firmware.z_m.
+double path_z_m(const Scenario& s);
+
 // Manifest "firmware" object and back (exact: every field is an integer or a string). from_json
 // throws vec::VectorSetError naming `where` and the field.
 nlohmann::json firmware_setup_to_json(const FirmwareSetup& f);

@@ -9,6 +9,8 @@
 #include <map>
 #include <sstream>
 
+#include "sim/input_file.hpp"
+
 namespace hc::sim::robot {
 
 namespace fs = std::filesystem;
@@ -477,12 +479,13 @@ RobotScenario parse_robot_scenario(const std::string& text, const std::string& o
 
 RobotScenario load_robot_scenario(const std::string& path,
                                   const std::vector<std::string>& overrides) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw ScenarioError(path + ": cannot open the robot scenario file (no such file?)");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) throw ScenarioError(path + ": read error");
-  return parse_robot_scenario(ss.str(), path, overrides);
+  std::string text;
+  try {
+    text = read_input_file(path, "robot scenario file");
+  } catch (const InputFileError& e) {
+    throw ScenarioError(e.what());
+  }
+  return parse_robot_scenario(text, path, overrides);
 }
 
 Scenario load_sensor_scenario(const RobotScenario& r) {

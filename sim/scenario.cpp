@@ -12,6 +12,7 @@
 
 #include "dsp/prng.hpp"
 #include "sim/frames.hpp"
+#include "sim/input_file.hpp"
 
 namespace hc::sim {
 
@@ -104,7 +105,7 @@ const KeyDef kKeys[] = {
     {"vibration.jitter_deg", "number", "deg", "0",
      "rms of a white roll/pitch jitter resampled every 1 ms, 0 .. 10"},
 
-    {"firmware.z_m", "number", "m", "LED 0 height above trajectory.center_m",
+    {"firmware.z_m", "number", "m", "LED 0 height above the path (center_m, or the waypoints' z_m)",
      "the known height Z the firmware multiplies Eq. 1 by, > 0"},
     {"firmware.calibration", "string", "-", "\"geometric\"",
      "Eq. 1 coefficients: \"geometric\" (fitted to the exact cosine-sensitivity geometry) or a "
@@ -1095,6 +1096,53 @@ const std::vector<std::string>& scenario_keys() {
   return v;
 }
 
+namespace {
+
+// |H| of the band-pass tuned to f0 at f, relative to its centre: the 2nd-order band-pass whose
+// discrete twin is dsp/bandpass.hpp.
+double bandpass_gain(double q, double f0, double f) {
+  const double d = q * (f / f0 - f0 / f);
+  return 1.0 / std::sqrt(1.0 + d * d);
+}
+
+}  // namespace
+
+Crosstalk carrier_crosstalk(const ChainParams& chain, double carrier_hz, double other_hz) {
+  const Lockin lockin(chain.lockin);
+  const double dc = std::abs(lockin.lpf_response(0.0));
+  const double nyquist = kFs / 2.0;
+  const int max_m = chain.lockin.mixer == MixerKind::Sine ? 1 : 1 << 20;
+  Crosstalk worst;
+  worst.level = -1;
+  for (int n = 1; n * other_hz < nyquist; n += 2) {
+    const double led = bandpass_gain(chain.bandpass.q, carrier_hz, n * other_hz) / n;
+    for (int m = 1; m <= max_m && m * carrier_hz < nyquist; m += 2) {
+      const double beat = std::fabs(n * other_hz - m * carrier_hz);
+      const double level = led / m * std::abs(lockin.lpf_response(beat)) / dc;
+      if (level > worst.level) worst = {level, n, m, beat};
+    }
+  }
+  return worst;
+}
+
+double min_carrier_spacing_hz(const ChainParams& chain, double carrier_hz) {
+  // Fundamentals only, the worse of the two sides; the level falls with the spacing.
+  const Lockin lockin(chain.lockin);
+  const double dc = std::abs(lockin.lpf_response(0.0));
+  const auto level = [&](double df) {
+    const double lpf = std::abs(lockin.lpf_response(df)) / dc;
+    return lpf * std::max(bandpass_gain(chain.bandpass.q, carrier_hz, carrier_hz + df),
+                          bandpass_gain(chain.bandpass.q, carrier_hz, carrier_hz - df));
+  };
+  double lo = 0, hi = carrier_hz * 0.999;
+  if (level(hi) > kMaxCarrierCrosstalk) return hi;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (level(mid) > kMaxCarrierCrosstalk ? lo : hi) = mid;
+  }
+  return hi;
+}
+
 double absent_carrier_hz(double first_hz) {
   for (double f : {11000.0, 17000.0, 5000.0}) {
     if (std::fabs(f - first_hz) >= 2000.0) return f;
@@ -1121,6 +1169,54 @@ ChainParams chain_params(const Scenario& s) {
   c.adc.stream = kNumPhotodiodes;
   return c;
 }
+
+namespace {
+
+std::string db(double level) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1f dB", 20.0 * std::log10(std::max(level, 1e-30)));
+  return b;
+}
+
+// Two lit LEDs must be carriers the demodulator can separate (docs/scenarios.md, "Carrier
+// spacing"): neither inside the other's PLL hold-in range (the loop could lock to the wrong LED)
+// and each passed by the other's lock-in below kMaxCarrierCrosstalk.
+void check_carrier_spacing(const Reader& r, const Scenario& s) {
+  const ChainParams& c = s.chain;
+  for (int k = 0; k < kNumCarriers; ++k) {
+    const int j = 1 - k;
+    const double fk = s.world.led[k].frequency_hz, fj = s.world.led[j].frequency_hz;
+    const std::string key = "led." + std::to_string(std::max(j, k)) + ".frequency_hz";
+    const std::string pair = "carriers " + fmt(s.world.led[0].frequency_hz) + " and " +
+                             fmt(s.world.led[1].frequency_hz) + " Hz";
+    const double spacing = min_carrier_spacing_hz(c, fk);
+    const std::string need = "; at this chain (band-pass Q " + fmt(c.bandpass.q) +
+                             ", lock-in low-pass " + fmt(c.lockin.lpf_hz) +
+                             " Hz) a second carrier must be at least " + fmt(std::ceil(spacing)) +
+                             " Hz from " + fmt(fk) + " Hz (docs/scenarios.md, \"Carrier spacing\")";
+    const double hold_in = fk * c.pll.tuning_range;
+    if (std::fabs(fj - fk) <= hold_in) {
+      r.fail(key, pair + ": led." + std::to_string(j) + " lies inside carrier " +
+                      std::to_string(k) + "'s PLL hold-in range (" + fmt(fk) + " +- " +
+                      fmt(hold_in) + " Hz), so that PLL can lock to the wrong LED" + need);
+    }
+    const Crosstalk x = carrier_crosstalk(c, fk, fj);
+    if (x.level > kMaxCarrierCrosstalk) {
+      const std::string what =
+          x.led_harmonic == 1 && x.ref_harmonic == 1
+              ? "led." + std::to_string(j) + "'s carrier"
+              : "harmonic " + std::to_string(x.led_harmonic) + " of led." + std::to_string(j) +
+                    " (" + fmt(x.led_harmonic * fj) + " Hz) against reference harmonic " +
+                    std::to_string(x.ref_harmonic) + " (" + fmt(x.ref_harmonic * fk) + " Hz)";
+      r.fail(key, pair + " cannot be separated: carrier " + std::to_string(k) +
+                      "'s lock-in passes " + what + " as a beat of " + fmt(x.beat_hz) + " Hz at " +
+                      db(x.level) + ", above the " + db(kMaxCarrierCrosstalk) +
+                      " (one ADC code of full scale) the demodulator needs" + need);
+    }
+  }
+}
+
+}  // namespace
 
 Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
                         const std::vector<std::string>& overrides) {
@@ -1210,6 +1306,7 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
   } catch (const std::exception& e) {
     throw ScenarioError(origin + ": chain: " + e.what());
   }
+  if (s.world.led[0].lit && s.world.led[1].lit) check_carrier_spacing(r, s);
   read_firmware(r, s.firmware, origin, static_cast<uint8_t>(std::min<uint32_t>(per_channel, 64)));
   read_accuracy(r, s.accuracy);
   try {
@@ -1225,17 +1322,13 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
   if (std::filesystem::is_directory(path, ec)) {
     throw ScenarioError(path + ": is a folder, not a scenario file (expected a .toml file)");
   }
-  std::ifstream f(path, std::ios::binary);
-  if (!f) {
-    throw ScenarioError(path + ": cannot open the scenario file (" +
-                        (std::filesystem::exists(path, ec) ? std::string("not readable")
-                                                           : std::string("no such file")) +
-                        ")");
+  std::string text;
+  try {
+    text = read_input_file(path, "scenario file");
+  } catch (const InputFileError& e) {
+    throw ScenarioError(e.what());
   }
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) throw ScenarioError(path + ": read error");
-  return parse_scenario(ss.str(), path, overrides);
+  return parse_scenario(text, path, overrides);
 }
 
 }  // namespace hc::sim

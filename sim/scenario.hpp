@@ -81,6 +81,24 @@ struct ScenarioKeyInfo {
 };
 const std::vector<ScenarioKeyInfo>& scenario_key_info();
 
+// How much of LED j's light carrier k's lock-in passes, relative to LED k's own at equal
+// amplitude (docs/scenarios.md, "Carrier spacing"). Both LEDs are square waves (odd harmonics n
+// at 1/n) and the square mixer's reference too (odd harmonics m at 1/m; the sine mixer has m = 1
+// only): harmonic n of LED j, through carrier k's band-pass, mixed with reference harmonic m,
+// leaves a beat at |n f_j - m f_k| that the lock-in's low-pass attenuates. `level` is the largest
+// such product (harmonics below the Nyquist frequency), with its harmonics and beat.
+struct Crosstalk {
+  double level = 0;
+  int led_harmonic = 1, ref_harmonic = 1;
+  double beat_hz = 0;
+};
+Crosstalk carrier_crosstalk(const ChainParams& chain, double carrier_hz, double other_hz);
+// The most crosstalk a scenario may have: one ADC code of full scale (2^-10, -60 dB).
+static const double kMaxCarrierCrosstalk = 1.0 / 1024.0;
+// The smallest spacing of a second carrier (fundamentals only) from `carrier_hz` whose crosstalk
+// is at most kMaxCarrierCrosstalk, at the chain's band-pass Q and lock-in low-pass.
+double min_carrier_spacing_hz(const ChainParams& chain, double carrier_hz);
+
 // The nominal frequency given to the second carrier when a scenario has one [[led]] (its LED is
 // absent, lit = false): the first of 11, 17 and 5 kHz at least 2 kHz away from `first_hz`.
 double absent_carrier_hz(double first_hz);

@@ -13,6 +13,12 @@
 #include <set>
 #include <system_error>
 
+#include "dsp/synthesis.hpp"
+#include "dsp/units.hpp"
+#include "sim/chain_json.hpp"
+#include "sim/frames.hpp"
+#include "sim/input_file.hpp"
+
 namespace hc::vec {
 
 namespace fs = std::filesystem;
@@ -100,16 +106,11 @@ void sync_path(const std::string& path, bool is_dir) {
 }
 
 std::string read_whole(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) fail("cannot read " + path + ": " + errno_text(errno));
-  std::string s;
-  char buf[1 << 16];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
-  const bool bad = std::ferror(f) != 0;
-  std::fclose(f);
-  if (bad) fail("cannot read " + path + ": read error");
-  return s;
+  try {
+    return sim::read_input_file(path, "vector set file");
+  } catch (const sim::InputFileError& e) {
+    fail(e.what());
+  }
 }
 
 std::string to_hex(const unsigned char* d, unsigned n) {
@@ -174,7 +175,68 @@ std::pair<size_t, size_t> line_col(const std::string& text, size_t pos) {
   return {line, col};
 }
 
+// '*' matches any run of characters.
+bool glob_match(const char* p, const char* s) {
+  if (*p == '\0') return *s == '\0';
+  if (*p == '*') return glob_match(p + 1, s) || (*s != '\0' && glob_match(p, s + 1));
+  return *p == *s && glob_match(p + 1, s + 1);
+}
+
+const int64_t kI32Lo = std::numeric_limits<int32_t>::min();
+const int64_t kI32Hi = std::numeric_limits<int32_t>::max();
+const int64_t kU32Hi = std::numeric_limits<uint32_t>::max();
+const int64_t kFrameHi = static_cast<int64_t>(kMaxFrames) - 1;
+const int64_t kSampleHi = static_cast<int64_t>(kSamplesPerFrame) - 1;
+const int64_t kChannelHi = kNumCarriers * kNumPhotodiodes - 1;
+
+struct StreamColumn {
+  const char* stream;
+  const char* column;  // a pattern: the first entry that matches gives the range
+  ColumnRange range;
+};
+
+// Every stream of format version 2 (docs/vectors.md) and what its columns hold: the types the
+// consumers convert to, narrowed where the chain or the firmware states a bound.
+const StreamColumn kColumns[] = {
+    {"stimulus", "j", {0, kI32Hi, "envelope point index"}},
+    {"stimulus", "env_*", {0, kSynthesisMaxPointPa, "LED envelope in pA (dsp/synthesis.hpp)"}},
+    {"stimulus", "amb_*", {0, kSynthesisMaxPointPa, "ambient DC in pA (dsp/synthesis.hpp)"}},
+    {"truth", "frame", {0, kFrameHi, "frame number"}},
+    {"truth", "t_us", {0, 3600000000, "time in us"}},
+    {"truth", "*", {kI32Lo, kI32Hi, "int32 truth value (um or urad)"}},
+    {"lockin", "frame", {0, kFrameHi, "frame number"}},
+    {"lockin", "sample", {0, kSampleHi, "sample within the frame"}},
+    {"lockin", "channel", {0, kChannelHi, "ADC channel"}},
+    {"lockin", "v_q27", {kI32Lo, kI32Hi, "Q4.27 voltage (int32)"}},
+    {"adc", "frame", {0, kFrameHi, "frame number"}},
+    {"adc", "sample", {0, kSampleHi, "sample within the frame"}},
+    {"adc", "channel", {0, kChannelHi, "ADC channel"}},
+    {"adc", "code", {0, kAdcMaxCode, "ADC code (10 bits)"}},
+    {"pll", "frame", {0, kFrameHi, "frame number"}},
+    {"pll", "carrier", {0, kNumCarriers - 1, "carrier"}},
+    {"pll", "locked", {0, 1, "lock flag"}},
+    {"pll", "freq_word", {0, kU32Hi, "NCO frequency word (uint32)"}},
+    {"pll", "lock_metric", {kI32Lo, kI32Hi, "Q2.30 lock metric (int32)"}},
+    {"digests", "frame", {0, kFrameHi, "frame number"}},
+    {"digests",
+     "*",
+     {std::numeric_limits<int64_t>::min(), std::numeric_limits<int64_t>::max(),
+      "FNV-1a 64 digest"}},
+    {"frames", "frame", {0, kFrameHi, "frame number"}},
+    {"frames", "heading_turns", {0, kU32Hi, "Q0.32 heading (uint32)"}},
+    {"frames", "c*_locked", {0, 1, "lock flag"}},
+    {"frames", "c*_flags", {0, 255, "firmware flags (uint8)"}},
+    {"frames", "c*_*", {kI32Lo, kI32Hi, "firmware output (int32)"}},
+};
+
 }  // namespace
+
+const ColumnRange* column_range(const std::string& stream, const std::string& column) {
+  for (const StreamColumn& c : kColumns) {
+    if (stream == c.stream && glob_match(c.column, column.c_str())) return &c.range;
+  }
+  return nullptr;
+}
 
 // ---------------------------------------------------------------------------------------------
 // Table
@@ -245,15 +307,23 @@ void CsvWriter::close() {
 VectorSetWriter::VectorSetWriter(const std::string& dir, bool overwrite)
     : dir_(strip_trailing_slashes(dir)), overwrite_(overwrite) {
   if (dir_.empty()) fail("vector set folder name is empty; name the folder to write");
-  tmp_ = dir_ + ".tmp-" + std::to_string(::getpid());
   std::error_code ec;
   if (fs::exists(fs::symlink_status(dir_, ec)) && !overwrite_) {
     fail(dir_ + " already exists; remove it, choose another folder or allow overwriting it");
   }
-  fs::remove_all(tmp_, ec);  // a stale one from an earlier run with the same pid
-  if (ec) fail("cannot remove the stale temporary folder " + tmp_ + ": " + ec.message());
-  fs::create_directories(tmp_, ec);
-  if (ec) fail("cannot create " + tmp_ + ": " + ec.message() + "; check the parent folder");
+  const fs::path parent = fs::path(dir_).parent_path();
+  if (!parent.empty()) {
+    fs::create_directories(parent, ec);
+    if (ec) fail("cannot create " + parent.string() + ": " + ec.message());
+  }
+  // Unique for every writer (mkdtemp), not only per process: two writers of one process (gen -j)
+  // never share a temporary folder, whatever their output paths.
+  std::string tmpl = dir_ + ".tmp-" + std::to_string(::getpid()) + "-XXXXXX";
+  if (!::mkdtemp(tmpl.data())) {
+    fail("cannot create a temporary folder beside " + dir_ + ": " + errno_text(errno) +
+         "; check the parent folder");
+  }
+  tmp_ = tmpl;
 }
 
 VectorSetWriter::~VectorSetWriter() {
@@ -347,6 +417,129 @@ void VectorSetWriter::commit(nlohmann::json manifest) {
 // VectorSet
 // ---------------------------------------------------------------------------------------------
 
+namespace {
+
+const char* const kRegenerate = "; regenerate the set with hypercube gen";
+
+// The manifest's numbers, each against what its readers accept (docs/vectors.md, "manifest.json").
+// Objects a set may lack (a set written by a test) are checked where present; their readers
+// refuse them when absent.
+void check_manifest_numbers(const nlohmann::json& m, const std::string& mpath) {
+  const auto where = [&](const std::string& key) { return mpath + ": " + key; };
+  const auto integer = [&](const nlohmann::json& o, const std::string& key, int64_t lo, int64_t hi,
+                           const std::string& what) -> int64_t {
+    const std::string k = key.substr(key.rfind('.') + 1);
+    if (!o.contains(k) || !o[k].is_number_integer() ||
+        (o[k].is_number_unsigned() && o[k].get<uint64_t>() > static_cast<uint64_t>(hi)) ||
+        o[k].get<int64_t>() < lo || o[k].get<int64_t>() > hi) {
+      fail(where(key) + " = " + (o.contains(k) ? o[k].dump() : std::string("(absent)")) +
+           ": expected " + what + kRegenerate);
+    }
+    return o[k].get<int64_t>();
+  };
+  const auto number = [&](const nlohmann::json& v, const std::string& key, double lo, double hi) {
+    if (!v.is_number() || !(v.get<double>() >= lo && v.get<double>() <= hi)) {
+      char range[80];
+      std::snprintf(range, sizeof range, "a number in [%g, %g]", lo, hi);
+      fail(where(key) + " = " + v.dump() + ": expected " + range + kRegenerate);
+    }
+    return v.get<double>();
+  };
+  const nlohmann::json& files = m["files"];
+  const auto rows_of = [&](const char* stream) -> int64_t {
+    return files.contains(stream) ? files[stream]["rows"].get<int64_t>() : -1;
+  };
+  if (m.contains("rates")) {
+    const nlohmann::json& r = m["rates"];
+    if (!r.is_object()) fail(where("rates") + ": expected an object" + kRegenerate);
+    // The chain runs at one rate: a set made for another cannot be reproduced or streamed.
+    integer(r, "rates.fs_hz", kFs, kFs, "this build's sample rate " + std::to_string(kFs));
+    integer(r, "rates.frame_samples", kSamplesPerFrame, kSamplesPerFrame,
+            "this build's " + std::to_string(kSamplesPerFrame) + " samples a frame");
+    integer(r, "rates.envelope_samples", kSamplesPerEnvelope, kSamplesPerEnvelope,
+            "this build's " + std::to_string(kSamplesPerEnvelope) + " samples an envelope point");
+    const int64_t frames = integer(r, "rates.frames", 1, static_cast<int64_t>(kMaxFrames),
+                                   "1 to " + std::to_string(kMaxFrames) + " frames");
+    const int64_t per_frame = kSamplesPerFrame / kSamplesPerEnvelope;
+    const struct {
+      const char* stream;
+      int64_t rows;
+    } want[] = {
+        {"truth", frames}, {"frames", frames}, {"digests", frames}, {"pll", frames * kNumCarriers}};
+    for (const auto& w : want) {
+      const int64_t got = rows_of(w.stream);
+      if (got >= 0 && got != w.rows) {
+        fail(where("rates.frames") + " = " + std::to_string(frames) + " but " + w.stream +
+             ".csv has " + std::to_string(got) + " rows (expected " + std::to_string(w.rows) + ")" +
+             kRegenerate);
+      }
+    }
+    const int64_t stim = rows_of("stimulus");
+    if (stim >= 0 && stim < frames * per_frame + 2) {
+      fail(where("rates.frames") + " = " + std::to_string(frames) + " but stimulus.csv has " +
+           std::to_string(stim) + " rows, fewer than the " +
+           std::to_string(frames * per_frame + 2) + " those frames take" + kRegenerate);
+    }
+    if (rows_of("adc") >= 0 && rows_of("lockin") >= 0 && rows_of("adc") != rows_of("lockin")) {
+      fail(mpath + ": adc.csv has " + std::to_string(rows_of("adc")) + " rows, lockin.csv " +
+           std::to_string(rows_of("lockin")) + " (one row each per conversion)" + kRegenerate);
+    }
+    if (m.contains("scenario") && m["scenario"].is_object() &&
+        m["scenario"].contains("duration_s")) {
+      const double d =
+          number(m["scenario"]["duration_s"], "scenario.duration_s", 0.005, kMaxFrames / 100.0);
+      if (std::llround(d * 100.0) != frames) {
+        fail(where("scenario.duration_s") + " = " + m["scenario"]["duration_s"].dump() +
+             " s is not rates.frames = " + std::to_string(frames) + " frames of 10 ms" +
+             kRegenerate);
+      }
+    }
+  }
+  if (m.contains("seeds")) {
+    const nlohmann::json& s = m["seeds"];
+    if (!s.is_object()) fail(where("seeds") + ": expected an object" + kRegenerate);
+    for (const auto& [k, v] : s.items()) {
+      if (!v.is_number_unsigned()) {
+        fail(where("seeds." + k) + " = " + v.dump() + ": expected an unsigned integer" +
+             kRegenerate);
+      }
+    }
+  }
+  if (m.contains("accuracy")) {
+    const nlohmann::json& a = m["accuracy"];
+    if (!a.is_object()) fail(where("accuracy") + ": expected an object" + kRegenerate);
+    if (!a.contains("budget_p95_mm")) fail(where("accuracy.budget_p95_mm") + ": absent");
+    number(a["budget_p95_mm"], "accuracy.budget_p95_mm", 0, 1e6);
+    integer(a, "accuracy.carrier", 0, kNumCarriers - 1, "0 or 1");
+    if (a.contains("paper_sigma_mm")) {
+      const nlohmann::json& p = a["paper_sigma_mm"];
+      if (!p.is_array() || p.size() != 2) {
+        fail(where("accuracy.paper_sigma_mm") + ": expected [sigma_x, sigma_y] in mm" +
+             kRegenerate);
+      }
+      number(p[0], "accuracy.paper_sigma_mm[0]", 0, 1e6);
+      number(p[1], "accuracy.paper_sigma_mm[1]", 0, 1e6);
+    }
+  }
+  // The chain and firmware objects through their own readers, which check every field, and the
+  // chain's blocks, which check their parameters as they are designed.
+  if (m.contains("chain")) {
+    try {
+      const ChainParams cp = chain_params_from_json(m["chain"], "chain");
+      const Chain chain(cp);
+      (void)chain;
+    } catch (const VectorSetError& e) {
+      fail(mpath + ": " + e.what() + kRegenerate);
+    } catch (const std::exception& e) {
+      fail(mpath + ": chain: " + e.what() + kRegenerate);
+    }
+  }
+  if (m.contains("firmware"))
+    (void)sim::firmware_setup_from_json(m["firmware"], mpath + ": firmware");
+}
+
+}  // namespace
+
 VectorSet::VectorSet(const std::string& dir) : dir_(strip_trailing_slashes(dir)) {
   std::error_code ec;
   const fs::file_status st = fs::status(dir_, ec);
@@ -401,7 +594,7 @@ VectorSet::VectorSet(const std::string& dir) : dir_(strip_trailing_slashes(dir))
     const std::string file = entry["file"].get<std::string>();
     if (!listed.insert(file).second) fail(key + ".file: " + file + " is listed twice");
     const std::string path = dir_ + "/" + file;
-    if (!fs::is_regular_file(fs::status(path, ec))) {
+    if (!fs::exists(fs::symlink_status(path, ec))) {
       fail(path + " is listed in manifest.json but missing; restore it or regenerate the set " +
            "with hypercube gen");
     }
@@ -412,6 +605,7 @@ VectorSet::VectorSet(const std::string& dir) : dir_(strip_trailing_slashes(dir))
            "; restore the file or regenerate the set with hypercube gen");
     }
   }
+  check_manifest_numbers(manifest_, mpath);
   std::vector<std::string> extra;
   for (const fs::directory_entry& de : fs::directory_iterator(dir_, ec)) {
     const std::string f = de.path().filename().string();
@@ -459,6 +653,19 @@ Table VectorSet::load(const std::string& name) const {
     fail(path + ": " + std::to_string(t.rows()) + " rows, manifest.json says " +
          std::to_string(rows) + "; regenerate the set with hypercube gen");
   }
+  for (size_t c = 0; c < t.columns.size(); ++c) {
+    const ColumnRange* r = column_range(name, t.columns[c]);
+    if (!r) continue;
+    for (size_t i = 0; i < t.rows(); ++i) {
+      const int64_t v = t.at(i, c);
+      if (v < r->lo || v > r->hi) {
+        fail(path + ":" + std::to_string(i + 2) + " (row " + std::to_string(i + 1) + ", column '" +
+             t.columns[c] + "'): " + std::to_string(v) + " is outside [" + std::to_string(r->lo) +
+             ", " + std::to_string(r->hi) + "], the range of a " + r->meaning +
+             "; regenerate the set with hypercube gen");
+      }
+    }
+  }
   return t;
 }
 
@@ -467,21 +674,28 @@ Table VectorSet::load(const std::string& name) const {
 // ---------------------------------------------------------------------------------------------
 
 std::string sha256_file(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) fail("cannot read " + path + ": " + errno_text(errno));
-  Sha256 h(path);
-  std::vector<char> buf(1 << 16);
-  size_t n;
+  sim::InputFile in;
   try {
-    while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) h.update(buf.data(), n);
+    in = sim::open_input_file(path, "vector set file");
+  } catch (const sim::InputFileError& e) {
+    fail(e.what());
+  }
+  std::vector<char> buf(1 << 16);
+  try {
+    Sha256 h(path);
+    for (;;) {
+      const ssize_t n = ::read(in.fd, buf.data(), buf.size());
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) fail("cannot read " + path + ": " + errno_text(errno));
+      if (n == 0) break;
+      h.update(buf.data(), static_cast<size_t>(n));
+    }
+    ::close(in.fd);
+    return h.hex();
   } catch (...) {
-    std::fclose(f);
+    ::close(in.fd);
     throw;
   }
-  const bool bad = std::ferror(f) != 0;
-  std::fclose(f);
-  if (bad) fail("cannot read " + path + ": read error");
-  return h.hex();
 }
 
 std::string sha256_bytes(const std::string& bytes) {

@@ -2,10 +2,11 @@
 // stream. The one place that reads and writes them: generation, verification, the HIL harness
 // and the tests all go through this file.
 //
-// Writing is atomic: a VectorSetWriter fills "<dir>.tmp-<pid>" and commit() writes the manifest
-// (with the SHA-256 of every file) last and renames the folder into place, so an interrupted run
-// never leaves a folder that looks like a complete set. Reading checks the format version and
-// every checksum before any CSV is parsed; a changed file is reported as tampered, by name.
+// Writing is atomic: a VectorSetWriter fills "<dir>.tmp-<pid>-<unique>" and commit() writes the
+// manifest (with the SHA-256 of every file) last and renames the folder into place, so an
+// interrupted run never leaves a folder that looks like a complete set. Reading checks the format
+// version and every checksum before any CSV is parsed; a changed file is reported as tampered, by
+// name.
 #ifndef HC_SIM_VECTOR_SET_HPP
 #define HC_SIM_VECTOR_SET_HPP
 
@@ -60,7 +61,7 @@ class CsvWriter {
 
 class VectorSetWriter {
  public:
-  // Prepares "<dir>.tmp-<pid>" (removing a stale one). `dir` must not exist unless overwrite.
+  // Prepares a new "<dir>.tmp-<pid>-<unique>" folder. `dir` must not exist unless overwrite.
   explicit VectorSetWriter(const std::string& dir, bool overwrite = false);
   ~VectorSetWriter();  // removes the temporary folder unless committed
   VectorSetWriter(const VectorSetWriter&) = delete;
@@ -87,6 +88,10 @@ class VectorSet {
   // Opens a set: manifest present and parseable, format version supported, every listed file
   // present with its SHA-256 (else VectorSetError: "not a vector set", "format version 7 is not
   // supported (this build reads 1)", "adc.csv was changed after generation (sha256 ...)", ...).
+  // Every number of the manifest is checked here too, before any consumer runs or writes
+  // anything: the rates are this build's (the chain's fixed sample rate and frame), the frame
+  // count agrees with every stream's rows, the duration, accuracy, chain and firmware objects
+  // hold values their readers accept.
   explicit VectorSet(const std::string& dir);
   const nlohmann::json& manifest() const { return manifest_; }
   const std::string& dir() const { return dir_; }
@@ -96,8 +101,9 @@ class VectorSet {
   // Problems that do not make the set unusable, one message each: files in the folder that the
   // manifest does not list ("notes.txt is not part of the set ...").
   const std::vector<std::string>& warnings() const { return warnings_; }
-  // Parses stream `name` (checks the header against the manifest's columns, every row's count
-  // and that every field is an integer; errors name file:line:column). The file's SHA-256 and row
+  // Parses stream `name` (checks the header against the manifest's columns, every row's count,
+  // that every field is an integer and that it lies in its column's range (column_range);
+  // errors name file:line:column). The file's SHA-256 and row
   // count are checked again against the manifest (it may have changed since the set was opened).
   Table load(const std::string& name) const;
 
@@ -106,6 +112,21 @@ class VectorSet {
   nlohmann::json manifest_;
   std::vector<std::string> warnings_;
 };
+
+// The values a column of a set's stream may hold (docs/vectors.md, "Streams"). VectorSet::load
+// checks every integer of a stream against its column's range, so a value that a consumer would
+// cut (a stimulus current past 2^31 cast to int32) is an error naming file, row, column, value
+// and range instead of another number.
+struct ColumnRange {
+  int64_t lo, hi;
+  const char* meaning;  // what the column holds, for the message ("ADC code (10 bits)")
+};
+// The range of `column` in stream `stream` (frames.csv's "c0_x_um" and "c1_x_um" alike);
+// nullptr for a column of no stream this format defines.
+const ColumnRange* column_range(const std::string& stream, const std::string& column);
+
+// Frames a set may hold: one hour at 100 Hz, the longest world (sim/world.hpp) there is.
+static const uint64_t kMaxFrames = 360000;
 
 // SHA-256 of a file, lowercase hex (OpenSSL's EVP interface). Throws VectorSetError.
 std::string sha256_file(const std::string& path);

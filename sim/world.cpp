@@ -13,6 +13,7 @@
 
 #include "dsp/prng.hpp"
 #include "dsp/units.hpp"
+#include "sim/input_file.hpp"
 
 namespace hc::sim {
 namespace {
@@ -272,14 +273,7 @@ std::vector<std::array<double, 5>> parse_waypoints(const std::string& text,
 void load_waypoints(TrajectoryParams& p) {
   if (p.waypoints_csv.empty())
     throw std::runtime_error("trajectory.waypoints_csv is empty: name the waypoint CSV file");
-  std::ifstream f(p.waypoints_csv, std::ios::binary);
-  if (!f)
-    throw std::runtime_error(p.waypoints_csv + ": cannot open the waypoint file (" +
-                             std::strerror(errno) + ")");
-  std::ostringstream s;
-  s << f.rdbuf();
-  if (f.bad()) throw std::runtime_error(p.waypoints_csv + ": read error");
-  p.waypoints = parse_waypoints(s.str(), p.waypoints_csv);
+  p.waypoints = parse_waypoints(read_input_file(p.waypoints_csv, "waypoint file"), p.waypoints_csv);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -2,6 +2,7 @@
 # into hc_gen and hc_verify: the chain, the vector-set code and the firmware core, nothing of the
 # HIL or plotting (the cross build's vector suite, preset aarch64).
 set(HC_VECTORS_CMD_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/vectors_cmd.cpp
+                           ${CMAKE_CURRENT_SOURCE_DIR}/numeric_options.cpp
                            ${CMAKE_CURRENT_SOURCE_DIR}/plot.cpp)
 add_library(hc_vectors_cmd OBJECT ${HC_VECTORS_CMD_SOURCES})
 target_include_directories(hc_vectors_cmd PUBLIC ${PROJECT_SOURCE_DIR})

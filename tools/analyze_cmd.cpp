@@ -13,8 +13,10 @@
 #include "sim/analyze.hpp"
 #include "sim/calibrate.hpp"
 #include "sim/frames.hpp"
+#include "sim/input_file.hpp"
 #include "sim/vector_set.hpp"
 #include "tools/command.hpp"
+#include "tools/numeric_options.hpp"
 #include "tools/plot.hpp"
 
 namespace fs = std::filesystem;
@@ -35,11 +37,11 @@ struct AnalyzeOpts {
 };
 
 std::string read_text(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw sim::AnalyzeError(path + ": cannot read the file (check the path)");
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
+  try {
+    return sim::read_input_file(path, "recorded run");
+  } catch (const sim::InputFileError& e) {
+    throw sim::AnalyzeError(e.what());
+  }
 }
 
 std::string fmt(const char* f, double v) {
@@ -326,7 +328,7 @@ const CommandRegistrar reg(60, [](CLI::App& app) {
   c->add_option("-o,--out", o->out,
                 "output folder: summary.json, per track <name>/ plots and their data (CSV)");
   c->add_option("--carrier", o->carrier, "vector set: analyse only this carrier (0 or 1)")
-      ->check(CLI::Range(0, 1));
+      ->check(IntegerIn(0, 1));
   c->add_option("--calibration", o->calibration,
                 "vector set: re-run the firmware core on the set's ADC codes with this "
                 "calibration file (hypercube calibrate)");
@@ -335,11 +337,13 @@ const CommandRegistrar reg(60, [](CLI::App& app) {
       ->capture_default_str();
   c->add_option("--budget-mm", o->budget_mm,
                 "exit 1 if a track's 95th-percentile Euclidean error exceeds this (mm)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NumberIn(0, 1e9));
   c->add_option("--max-lag-s", o->max_lag_s, "autocorrelation lags up to this (s)")
-      ->check(CLI::PositiveNumber)
+      ->check(NumberAbove(0, 1e6))
       ->capture_default_str();
-  c->add_option("--bins", o->bins, "histogram bins (0 = Freedman-Diaconis)")->capture_default_str();
+  c->add_option("--bins", o->bins, "histogram bins (0 = Freedman-Diaconis)")
+      ->check(CountIn(0, 100000))
+      ->capture_default_str();
   return std::make_pair(c, Runner([o] { return run_analyze(*o); }));
 });
 

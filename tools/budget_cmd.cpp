@@ -9,6 +9,7 @@
 #include "sim/budget.hpp"
 #include "sim/scenario.hpp"
 #include "tools/command.hpp"
+#include "tools/numeric_options.hpp"
 #include "tools/plot.hpp"
 
 namespace hc::tools {
@@ -62,11 +63,11 @@ const CommandRegistrar reg(60, [](CLI::App& app) {
       ->check(CLI::ExistingFile);
   c->add_option("--carrier", o->budget.carrier, "Carrier whose position is budgeted")
       ->capture_default_str()
-      ->check(CLI::Range(0, 1));
+      ->check(IntegerIn(0, 1));
   c->add_option("--height-error-m", o->budget.height_error_m,
                 "Error of the a-priori height Z for the height term (m)")
       ->capture_default_str()
-      ->check(CLI::Range(-1.0, 1.0));
+      ->check(NumberIn(-1.0, 1.0));
   c->add_option("--set", o->budget.overrides,
                 "Override a scenario key: --set chain.adc.noise_lsb=1");
   c->add_option("--json", o->json, "Write the budget as JSON");

@@ -13,8 +13,10 @@
 #include <sstream>
 
 #include "sim/calibrate.hpp"
+#include "sim/input_file.hpp"
 #include "sim/vector_set.hpp"
 #include "tools/command.hpp"
+#include "tools/numeric_options.hpp"
 #include "tools/plot.hpp"
 
 namespace hc::tools {
@@ -55,15 +57,15 @@ sim::CalInput read_input(const CalibrateOpts& o) {
     const vec::VectorSet set(o.input);
     return sim::calibration_input_from_vector_set(set);
   }
-  std::ifstream f(o.input, std::ios::binary);
-  if (!f) {
-    throw sim::CalibrationError(o.input +
-                                ": cannot open (give a vector set folder or a recorded "
-                                "CSV, docs/calibration.md)");
+  std::string text;
+  try {
+    text = sim::read_input_file(o.input, "recorded run");
+  } catch (const sim::InputFileError& e) {
+    throw sim::CalibrationError(std::string(e.what()) +
+                                " (give a vector set folder or a recorded CSV, "
+                                "docs/calibration.md)");
   }
-  std::ostringstream s;
-  s << f.rdbuf();
-  return sim::parse_recorded_csv(s.str(), o.input, o.z_m);
+  return sim::parse_recorded_csv(text, o.input, o.z_m);
 }
 
 int run_calibrate(const CalibrateOpts& o) {
@@ -179,19 +181,19 @@ const CommandRegistrar reg(55, [](CLI::App& app) {
   c->add_option("-o,--out", o->out, "calibration file to write (JSON)")->required();
   c->add_option("--carrier", o->carrier,
                 "fit only this carrier (default: each with at least 10 usable points)")
-      ->check(CLI::Range(0, 1));
+      ->check(IntegerIn(0, 1));
   c->add_option("--holdout", o->holdout, "fraction of the points held out for testing, in [0, 1)")
-      ->check(CLI::Range(0.0, 0.95))
+      ->check(NumberIn(0.0, 0.95))
       ->capture_default_str();
   c->add_option("--block", o->block, "held-out block length (consecutive points)")
-      ->check(CLI::PositiveNumber)
+      ->check(CountIn(1, 100000000))
       ->capture_default_str();
   c->add_option("--z-m", o->z_m,
                 "recorded CSV: LED height above the sensor (m), for rows without z_m and as the "
                 "file's Z")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0, 2000));
   c->add_option("--max-iterations", o->max_iterations, "IRLS iteration limit")
-      ->check(CLI::Range(0, 1000000))
+      ->check(IntegerIn(0, 1000000))
       ->capture_default_str();
   c->add_flag("-q,--quiet", o->quiet, "no progress and no summary");
   return std::make_pair(c, Runner([o] { return run_calibrate(*o); }));

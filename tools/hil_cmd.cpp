@@ -28,6 +28,7 @@
 #include "hil/vboard.hpp"
 #include "tools/command.hpp"
 #include "tools/hil_report.hpp"
+#include "tools/numeric_options.hpp"
 
 namespace hc::tools {
 
@@ -134,6 +135,8 @@ int run_hil(const HilOpts& o) {
   // Every set first: bad input is exit 2 before the board is touched.
   std::vector<hil::Stimulus> stimuli;
   for (const std::string& dir : o.sets) stimuli.push_back(hil::load_stimulus(dir));
+  const std::vector<std::string> names = hil::set_output_names(o.sets);
+  for (size_t i = 0; i < stimuli.size(); ++i) stimuli[i].name = names[i];
 
   nlohmann::json info = {{"sets", o.sets},
                          {"mode", o.mode},
@@ -314,24 +317,30 @@ const CommandRegistrar kHil(60, [](CLI::App& app) {
       ->check(CLI::IsMember({"lockstep", "realtime", "analog"}));
   sub->add_option("--seconds", o->seconds,
                   "realtime: stream this long, repeating the set (default: the set once)")
-      ->check(CLI::NonNegativeNumber);
-  sub->add_option("--frames", o->frames, "stream at most this many frames of each set");
+      ->check(NumberIn(0, 1e6));
+  sub->add_option("--frames", o->frames, "stream at most this many frames of each set")
+      ->check(CountIn(1, 100000000));
   sub->add_option("-o,--out", o->out, "output folder (default out/hil)");
   sub->add_option("--junit", o->junit, "JUnit XML path (default OUT/junit.xml)");
   sub->add_option("--cycles-budget", o->cycles_budget,
-                  "worst-case processing cycles a frame may take (default 16000: 1 ms at 16 MHz)");
+                  "worst-case processing cycles a frame may take (default 16000: 1 ms at 16 MHz)")
+      ->check(CountIn(1, 160000));
   sub->add_option("--period-tolerance", o->period_tolerance_pct,
-                  "realtime: allowed error of the mean frame period, % (default 0.1)");
+                  "realtime: allowed error of the mean frame period, % (default 0.1)")
+      ->check(NumberAbove(0, 100));
   sub->add_option("--inject-faults", o->inject_faults,
                   "flip one bit in this fraction of the link's bytes, both directions (tests the "
-                  "link accounting; e.g. 0.01)");
+                  "link accounting; e.g. 0.01)")
+      ->check(NumberIn(0, 1));
   sub->add_option("--fault-seed", o->fault_seed,
-                  "seed of the injected faults (default 1; 0: draw one, printed and recorded)");
+                  "seed of the injected faults (default 1; 0: draw one, printed and recorded)")
+      ->check(CountIn(0, UINT64_MAX));
   sub->add_flag("--bootloader", o->bootloader,
                 "virtual board: load the Mega's stk500v2 bootloader and reset on open (the "
                 "handshake then waits for it, as on a real Mega)");
   sub->add_option("--handshake-timeout", o->handshake_timeout_s,
-                  "give up the handshake after this many seconds (default 11)");
+                  "give up the handshake after this many seconds (default 11)")
+      ->check(IntegerIn(1, 3600));
   sub->add_flag("--no-report", o->no_report, "skip report.html and its plots");
   sub->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
   sub->callback([sub] {

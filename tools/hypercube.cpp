@@ -8,6 +8,7 @@
 
 #include "tools/command.hpp"
 #include "tools/demo.hpp"
+#include "tools/numeric_options.hpp"
 #include "tools/vectors_cmd.hpp"
 #include "tools/vectors_options.hpp"
 
@@ -35,7 +36,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   d->add_option("--duration", demo.duration_s, "Seconds of signal per setup")
       ->capture_default_str()
-      ->check(CLI::Range(0.05, 600.0));
+      ->check(hc::tools::NumberIn(0.05, 600.0));
   bool quiet = false;
   d->add_flag("--quiet", quiet, "No progress on stderr");
 
@@ -43,7 +44,7 @@ int main(int argc, char** argv) {
   auto* g = app.add_subcommand("digest", "Print digests of the chain's outputs on a fixed input");
   g->add_option("--duration", digest_s, "Seconds of signal per setup")
       ->capture_default_str()
-      ->check(CLI::Range(0.01, 60.0));
+      ->check(hc::tools::NumberIn(0.01, 60.0));
 
   hc::tools::GenOptions gen;
   auto* gc = app.add_subcommand("gen", "Generate vector sets from scenario files");

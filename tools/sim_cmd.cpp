@@ -21,6 +21,7 @@
 #include "sim/robot_loop.hpp"
 #include "sim/vector_set.hpp"
 #include "tools/command.hpp"
+#include "tools/numeric_options.hpp"
 #include "tools/plot.hpp"
 
 namespace hc::tools {
@@ -463,7 +464,7 @@ const CommandRegistrar reg(70, [](CLI::App& app) {
   c->add_option("--feedback", o->feedback, "Shortcut for --set run.feedback=...")
       ->check(CLI::IsMember({"mocap", "hypercube", "board"}));
   c->add_option("--duration", o->duration_s, "Shortcut for --set run.duration_s=...")
-      ->check(CLI::Range(0.01, 600.0));
+      ->check(NumberIn(0.01, 600.0));
   c->add_option("--vectors", o->vectors, "Also write the run as a vector set to this folder");
   c->add_option("--format", o->format, "Plot format")
       ->capture_default_str()

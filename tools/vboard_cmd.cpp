@@ -12,6 +12,7 @@
 
 #include "hil/vboard.hpp"
 #include "tools/command.hpp"
+#include "tools/numeric_options.hpp"
 
 namespace hc::tools {
 
@@ -37,21 +38,14 @@ struct VBoardOpts {
 
 hil::AdcEvent parse_adc(const std::string& s) {
   const auto eq = s.find('=');
-  size_t used = 0;
-  try {
-    if (eq == std::string::npos) throw std::invalid_argument("no '='");
-    const int ch = std::stoi(s.substr(0, eq), &used);
-    if (used != eq) throw std::invalid_argument("channel");
-    const std::string mv_text = s.substr(eq + 1);
-    const long mv = std::stol(mv_text, &used);
-    if (used != mv_text.size() || mv < 0 || ch < 0 || ch > 255)
-      throw std::invalid_argument("value");
-    return hil::AdcEvent{0, static_cast<uint8_t>(ch), static_cast<uint32_t>(mv)};
-  } catch (const std::exception&) {
+  const auto ch = eq == std::string::npos ? std::nullopt : parse_integer(s.substr(0, eq), 0, 255);
+  const auto mv =
+      eq == std::string::npos ? std::nullopt : parse_integer(s.substr(eq + 1), 0, UINT32_MAX);
+  if (!ch || !mv)
     throw std::runtime_error("--adc " + s +
                              ": expected CH=MV, e.g. --adc 0=2500 (channel 0..15, "
                              "millivolts >= 0)");
-  }
+  return hil::AdcEvent{0, static_cast<uint8_t>(*ch), static_cast<uint32_t>(*mv)};
 }
 
 int run_vboard(const VBoardOpts& o) {
@@ -126,14 +120,14 @@ const CommandRegistrar reg(80, [](CLI::App& app) {
   c->add_option("--bootloader-hex", o->bootloader_hex, "bootloader Intel HEX file to load");
   c->add_option("--adc", o->adc, "ADC input from reset on, CH=MV (channel 0..15, millivolts)");
   c->add_option("--seconds", o->seconds, "stop after this many wall-clock seconds (0 = Ctrl-C)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NumberIn(0, 1e9));
   c->add_option("--link", o->link, "also make a symlink to the pty at this path");
   c->add_flag("--reset-on-open", o->reset_on_open,
               "reset the AVR whenever a client opens the pty (a Mega's DTR reset)");
   c->add_flag("--wait-for-client", o->wait_for_client,
               "hold the emulation at reset until a client opens the pty");
   c->add_option("--simavr-log", o->simavr_log, "simavr messages up to this level (0..5)")
-      ->check(CLI::Range(0, 5))
+      ->check(IntegerIn(0, 5))
       ->capture_default_str();
   return std::make_pair(
       c, Runner([o] {

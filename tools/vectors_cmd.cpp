@@ -5,9 +5,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include "sim/generate.hpp"
@@ -19,11 +22,40 @@ namespace hc::tools {
 
 namespace {
 
+namespace fs = std::filesystem;
+
 std::mutex g_io;
 
+// Ctrl-C or SIGTERM during gen: the running generations stop at their next progress report and
+// their writers remove the temporary folders (nothing half-written is left). A second signal
+// ends the process at once.
+std::atomic<int> g_gen_stop{0};  // lock-free: safe in a handler, seen by every thread
+extern "C" void on_gen_signal(int sig) {
+  if (g_gen_stop) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+  }
+  g_gen_stop = sig;
+}
+
+struct GenInterrupted : std::runtime_error {
+  GenInterrupted() : std::runtime_error("interrupted") {}
+};
+
+// The output folder's identity for collision checks: absolute and normalised.
+std::string folder_key(const std::string& dir) {
+  std::error_code ec;
+  fs::path p = fs::weakly_canonical(fs::absolute(dir), ec);
+  if (ec) p = fs::absolute(dir).lexically_normal();
+  std::string s = p.string();
+  while (s.size() > 1 && s.back() == '/') s.pop_back();
+  return s;
+}
+
 sim::Progress progress_for(const std::string& name, bool show) {
-  if (!show) return sim::Progress();
-  return [name](uint64_t done, uint64_t all) {
+  return [name, show](uint64_t done, uint64_t all) {
+    if (g_gen_stop) throw GenInterrupted();
+    if (!show) return;
     std::lock_guard<std::mutex> l(g_io);
     std::fprintf(stderr, "\r  %-28s %6llu/%llu frames", name.c_str(),
                  static_cast<unsigned long long>(done), static_cast<unsigned long long>(all));
@@ -66,17 +98,46 @@ int run_gen(const GenOptions& o) {
   const bool one = scenarios.size() == 1;
   std::vector<std::string> dirs, errors(scenarios.size());
   for (const auto& s : scenarios) dirs.push_back(one ? o.out : o.out + "/" + s.name);
+  // Two scenarios of one name would write one folder: refuse before anything is written.
+  std::map<std::string, size_t> by_folder;
+  for (size_t i = 0; i < dirs.size(); ++i) {
+    const auto [it, fresh] = by_folder.emplace(folder_key(dirs[i]), i);
+    if (!fresh) {
+      std::fprintf(stderr,
+                   "hypercube gen: %s and %s both write %s (scenario.name \"%s\"): give each "
+                   "scenario its own name (--set scenario.name=... or edit the file)\n",
+                   o.scenarios[it->second].c_str(), o.scenarios[i].c_str(), dirs[i].c_str(),
+                   scenarios[i].name.c_str());
+      return 2;
+    }
+  }
   if (!one) std::filesystem::create_directories(o.out);
   std::vector<sim::GenerateSummary> sums(scenarios.size());
+  g_gen_stop = 0;
+  auto* const old_int = std::signal(SIGINT, on_gen_signal);
+  auto* const old_term = std::signal(SIGTERM, on_gen_signal);
   // One scenario per core: each run is sequential inside (the chain is a recursion).
   parallel_for(scenarios.size(), o.jobs, [&](size_t i) {
     try {
+      if (g_gen_stop) throw GenInterrupted();
       sums[i] = sim::generate_vector_set(scenarios[i], dirs[i], o.overwrite,
                                          progress_for(scenarios[i].name, tty), o.note);
     } catch (const std::exception& e) {
       errors[i] = e.what();
     }
   });
+  std::signal(SIGINT, old_int);
+  std::signal(SIGTERM, old_term);
+  if (g_gen_stop) {
+    if (tty) std::fprintf(stderr, "\n");
+    size_t written = 0;
+    for (const auto& e : errors) written += e.empty() ? 1 : 0;
+    std::fprintf(stderr,
+                 "hypercube gen: interrupted (signal %d): %zu of %zu sets written whole, the "
+                 "others not at all (their temporary folders removed)\n",
+                 g_gen_stop.load(), written, scenarios.size());
+    return 1;
+  }
   int rc = 0;
   for (size_t i = 0; i < scenarios.size(); ++i) {
     if (!errors[i].empty()) {

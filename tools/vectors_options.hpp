@@ -11,6 +11,7 @@
 #include <exception>
 #include <string>
 
+#include "tools/numeric_options.hpp"
 #include "tools/vectors_cmd.hpp"
 
 namespace hc::tools {
@@ -25,11 +26,12 @@ inline void add_gen_options(CLI::App& cmd, GenOptions& o) {
                  "The set's folder (one scenario), or the parent folder of one set per scenario")
       ->required();
   cmd.add_option_function<uint64_t>(
-      "--seed", [&o](const uint64_t& v) { o.seed = v; }, "Override scenario.seed");
+         "--seed", [&o](const uint64_t& v) { o.seed = v; }, "Override scenario.seed")
+      ->check(CountIn(0, INT64_MAX));
   cmd.add_option_function<double>(
          "--duration", [&o](const double& v) { o.duration_s = v; },
          "Override scenario.duration_s (s)")
-      ->check(CLI::Range(0.01, 600.0));
+      ->check(NumberIn(0.01, 600.0));
   cmd.add_option("--set", o.overrides, "Override any scenario key: --set chain.lockin.lpf_hz=80");
   cmd.add_flag("--overwrite", o.overwrite, "Replace an existing set");
   cmd.add_option("--note", o.note,
@@ -37,7 +39,9 @@ inline void add_gen_options(CLI::App& cmd, GenOptions& o) {
                  "--overwrite of a committed set by convention)");
   cmd.add_flag_callback(
       "--quiet", [&o] { o.progress = false; }, "No progress on stderr");
-  cmd.add_option("-j,--jobs", o.jobs, "Scenarios generated in parallel")->capture_default_str();
+  cmd.add_option("-j,--jobs", o.jobs, "Scenarios generated in parallel")
+      ->check(CountIn(1, 64))
+      ->capture_default_str();
 }
 
 // The sets, --junit, --json, --quiet (clears o.progress) and --jobs, on `cmd`.
@@ -47,7 +51,9 @@ inline void add_verify_options(CLI::App& cmd, VerifyOptions& o) {
   cmd.add_option("--json", o.json, "Write a JSON summary");
   cmd.add_flag_callback(
       "--quiet", [&o] { o.progress = false; }, "No progress on stderr");
-  cmd.add_option("-j,--jobs", o.jobs, "Sets verified in parallel")->capture_default_str();
+  cmd.add_option("-j,--jobs", o.jobs, "Sets verified in parallel")
+      ->check(CountIn(1, 64))
+      ->capture_default_str();
 }
 
 // main() of hc_gen and hc_verify: parse with `add`, then `run`. Bad input (a bad option or value,

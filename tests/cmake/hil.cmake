@@ -25,7 +25,22 @@ add_custom_command(
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hil/avr/uart_echo.c
   COMMENT "avr-gcc: tests/hil/avr/uart_echo.c"
   VERBATIM)
-add_custom_target(hil_avr_programs DEPENDS ${HC_UART_ECHO_ELF} ${HC_UART_ECHO_HEX})
+# tests/hil/avr/other_mcu.c for the ATmega328P, with and without its .signature: the virtual board
+# must refuse both before running them (an ELF for another AVR would run and only time out).
+set(HC_328P_SIG_ELF ${CMAKE_CURRENT_BINARY_DIR}/hil/atmega328p_signature.elf)
+set(HC_328P_ELF ${CMAKE_CURRENT_BINARY_DIR}/hil/atmega328p.elf)
+add_custom_command(
+  OUTPUT ${HC_328P_SIG_ELF} ${HC_328P_ELF}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/hil
+  COMMAND ${HC_AVR_GCC} -mmcu=atmega328p -DHC_SIGNATURE -Os -o ${HC_328P_SIG_ELF}
+          ${CMAKE_CURRENT_SOURCE_DIR}/hil/avr/other_mcu.c
+  COMMAND ${HC_AVR_GCC} -mmcu=atmega328p -Os -o ${HC_328P_ELF}
+          ${CMAKE_CURRENT_SOURCE_DIR}/hil/avr/other_mcu.c
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hil/avr/other_mcu.c
+  COMMENT "avr-gcc: tests/hil/avr/other_mcu.c for the ATmega328P"
+  VERBATIM)
+add_custom_target(hil_avr_programs ALL DEPENDS ${HC_UART_ECHO_ELF} ${HC_UART_ECHO_HEX} ${HC_328P_SIG_ELF}
+                  ${HC_328P_ELF})
 
 if(TARGET vboard_test)
   add_dependencies(vboard_test hil_avr_programs)
@@ -68,6 +83,24 @@ add_test(NAME hil.cli.vboard_adc_channel_out_of_range_is_refused
          COMMAND hypercube vboard ${HC_UART_ECHO_ELF} --adc 16=100)
 set_tests_properties(hil.cli.vboard_adc_channel_out_of_range_is_refused PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "channel 16 out of range \\(the ATmega2560 has ADC0..ADC15\\)")
+add_test(NAME hil.cli.vboard_refuses_an_atmega328p_elf_by_its_signature
+         COMMAND hypercube vboard ${HC_328P_SIG_ELF} --seconds 2)
+set_tests_properties(hil.cli.vboard_refuses_an_atmega328p_elf_by_its_signature PROPERTIES LABELS unit
+  TIMEOUT 30 PASS_REGULAR_EXPRESSION
+  "hypercube: error: firmware ELF .*atmega328p_signature.elf: built for the ATmega328P \\(.signature 1E 95 0F, avr5\\), not the ATmega2560")
+add_test(NAME hil.cli.vboard_refuses_an_atmega328p_elf_by_its_architecture
+         COMMAND hypercube vboard ${HC_328P_ELF} --seconds 2)
+set_tests_properties(hil.cli.vboard_refuses_an_atmega328p_elf_by_its_architecture PROPERTIES
+  LABELS unit TIMEOUT 30 PASS_REGULAR_EXPRESSION
+  "firmware ELF .*atmega328p.elf: built for avr5 \\(no .mmcu or .signature section names the MCU\\)")
+add_test(NAME hil.cli.hil_refuses_an_atmega328p_elf_before_the_handshake
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.sh 2 --no-path ${CMAKE_CURRENT_BINARY_DIR}/hil_out/err_328p
+                 -- $<TARGET_FILE:hypercube> hil --vboard ${HC_328P_SIG_ELF}
+                 ${PROJECT_SOURCE_DIR}/vectors/sets/lighting_dark --handshake-timeout 20
+                 -o ${CMAKE_CURRENT_BINARY_DIR}/hil_out/err_328p)
+set_tests_properties(hil.cli.hil_refuses_an_atmega328p_elf_before_the_handshake PROPERTIES
+  LABELS unit TIMEOUT 30 PASS_REGULAR_EXPRESSION "^exit 2 \\(want 2\\): .*built for the ATmega328P"
+  FAIL_REGULAR_EXPRESSION "was written")
 add_test(NAME hil.cli.ports_lists_ports_or_says_there_are_none COMMAND hypercube ports)
 set_tests_properties(hil.cli.ports_lists_ports_or_says_there_are_none PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "^/dev/|no serial ports found")

@@ -233,3 +233,63 @@ TEST_F(GenerateTest, CoefficientsDesignedDifferentlyHereFailTheDesignCheck) {
   for (size_t i = 1; i < r.checks.size(); ++i)
     EXPECT_TRUE(r.checks[i].passed) << r.checks[i].stream;  // the chain ran with its own design
 }
+
+TEST_F(GenerateTest, StimulusValuePastInt32IsRefusedNotCutTo32Bits) {
+  // 2^32 + v would become v again in the chain's int32 input: the set would verify and pass.
+  const vec::Table st = vec::VectorSet(set_.string()).load("stimulus");
+  const int64_t v = st.at(57, 1);
+  edit_field(set_ / "stimulus.csv", 57, 1, std::to_string(v + (int64_t{1} << 32)));
+  reseal(set_, "stimulus");
+  const sim::VerifyReport r = sim::verify_vector_set(set_.string());
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("stimulus.csv:59 (row 58, column 'env_l_c0'): " +
+                         std::to_string(v + (int64_t{1} << 32)) +
+                         " is outside [0, 500000000], the range of a LED envelope in pA"),
+            std::string::npos)
+      << r.error;
+}
+
+TEST_F(GenerateTest, EveryColumnTheGeneratorWritesHasARange) {
+  const vec::VectorSet vs(set_.string());
+  for (const std::string& s : vs.streams()) {
+    for (const auto& c : vs.manifest()["files"][s]["columns"])
+      EXPECT_NE(vec::column_range(s, c.get<std::string>()), nullptr) << s << "." << c;
+  }
+}
+
+// The manifest's numbers are checked when the set is opened, before anything runs: a rate
+// other than the chain's, a frame count that disagrees with the streams, a duration of 1e300.
+TEST_F(GenerateTest, ManifestRatesAreCheckedWhenTheSetIsOpened) {
+  const nlohmann::json good = nlohmann::json::parse(read(set_ / "manifest.json"));
+  const struct {
+    const char* pointer;
+    nlohmann::json value;
+    const char* message;
+  } cases[] = {
+      {"/rates/fs_hz", 0, "rates.fs_hz = 0: expected this build's sample rate 400000"},
+      {"/rates/fs_hz", -400000, "rates.fs_hz = -400000: expected this build's sample rate"},
+      {"/rates/frame_samples", 0, "rates.frame_samples = 0: expected this build's 4000"},
+      {"/rates/frame_samples", 1e300, "rates.frame_samples = 1e+300: expected this build's 4000"},
+      {"/rates/frames", 16, "rates.frames = 16 but truth.csv has 15 rows"},
+      {"/rates/frames", -1, "rates.frames = -1: expected 1 to 360000 frames"},
+      {"/scenario/duration_s", 1e300, "scenario.duration_s = 1e+300: expected a number in"},
+      {"/scenario/duration_s", 0.3, "scenario.duration_s = 0.3 s is not rates.frames = 15"},
+      {"/seeds/noise", -5, "seeds.noise = -5: expected an unsigned integer"},
+      {"/chain/lockin/lpf_hz", -1.0, "chain"},
+      {"/firmware/z_um", 0, "firmware.z_um"},
+  };
+  for (const auto& c : cases) {
+    nlohmann::json m = good;
+    m[nlohmann::json::json_pointer(c.pointer)] = c.value;
+    write(set_ / "manifest.json", m.dump(2) + "\n");
+    std::string msg;
+    try {
+      vec::VectorSet vs(set_.string());
+    } catch (const vec::VectorSetError& e) {
+      msg = e.what();
+    }
+    EXPECT_NE(msg.find(c.message), std::string::npos) << c.pointer << ": " << msg;
+  }
+  write(set_ / "manifest.json", good.dump(2) + "\n");
+  EXPECT_NO_THROW(vec::VectorSet vs(set_.string()));
+}

@@ -5,10 +5,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
+
+#include "sim/frames.hpp"
 
 namespace hc::sim {
 namespace {
@@ -547,6 +550,88 @@ TEST(ScenarioTest, CommittedSuiteMatchesThePaperSetups) {
   const Scenario absent = load_scenario((dir / "edge_second_carrier_absent.toml").string());
   EXPECT_TRUE(absent.world.led[0].lit);
   EXPECT_FALSE(absent.world.led[1].lit);
+}
+
+}  // namespace
+}  // namespace hc::sim
+
+namespace hc::sim {
+namespace {
+
+std::string two_leds(double f0, double f1) {
+  std::ostringstream s;
+  s << "[[led]]\nfrequency_hz = " << f0 << "\nposition_m = [-0.25, 0, 2]\n"
+    << "[[led]]\nfrequency_hz = " << f1 << "\nposition_m = [0.25, 0, 2]\n";
+  return s.str();
+}
+
+// Carriers the demodulator cannot separate are refused: 1 Hz apart, carrier 0's lock-in passes
+// LED 1 at full strength (a 1 Hz beat through its 100 Hz low-pass), and the frames would be
+// unflagged nonsense.
+TEST(ScenarioCarrierSpacingTest, CarriersOneHertzApartAreRefusedWithTheMinimumSpacing) {
+  const std::string e = error_of(two_leds(7000, 7001));
+  EXPECT_CONTAINS(e, "t.toml:5:");  // led.1.frequency_hz
+  EXPECT_CONTAINS(e, "carriers 7000 and 7001 Hz");
+  EXPECT_CONTAINS(e, "a second carrier must be at least");
+  EXPECT_CONTAINS(e, "Carrier spacing");
+}
+
+TEST(ScenarioCarrierSpacingTest, TheMinimumSpacingIsAcceptedAndJustBelowItIsNot) {
+  const Scenario s = parse_scenario(two_leds(5000, 11000), "t.toml");
+  const double d = min_carrier_spacing_hz(s.chain, 11000);
+  // The bound comes from the lock-in's low-pass: at least its -60 dB point through the
+  // band-pass, at most the low-pass alone's (2nd-order Butterworth: fc (1024^2 - 1)^(1/4)).
+  EXPECT_GT(d, s.chain.lockin.lpf_hz);
+  EXPECT_LT(d, s.chain.lockin.lpf_hz * std::pow(1024.0 * 1024.0 - 1.0, 0.25) * 1.01);
+  EXPECT_LE(carrier_crosstalk(s.chain, 11000, 11000 + d).level, kMaxCarrierCrosstalk * 1.0001);
+  EXPECT_GT(carrier_crosstalk(s.chain, 11000, 11000 + 0.95 * d).level, kMaxCarrierCrosstalk);
+  // A lower lock-in bandwidth separates closer carriers.
+  const Scenario narrow =
+      parse_scenario(two_leds(5000, 11000), "t.toml", {"chain.lockin.lpf_hz=50"});
+  EXPECT_LT(min_carrier_spacing_hz(narrow.chain, 11000), d);
+}
+
+TEST(ScenarioCarrierSpacingTest, AThirdHarmonicOnTheOtherCarrierIsRefused) {
+  // A 5 kHz square wave has a third of its light at 15 kHz (carrier 1's lock-in sees it at DC),
+  // and carrier 0's square reference has its third harmonic on LED 1.
+  const std::string e = error_of(two_leds(5000, 15000));
+  EXPECT_CONTAINS(e, "carriers 5000 and 15000 Hz cannot be separated");
+  EXPECT_CONTAINS(e, "against reference harmonic 3 (15000 Hz) as a beat of 0 Hz");
+}
+
+TEST(ScenarioCarrierSpacingTest, ThePapersCarrierPairsAreAccepted) {
+  EXPECT_EQ(error_of(two_leds(5000, 11000)), "(no error)");   // the robot's bar
+  EXPECT_EQ(error_of(two_leds(11000, 17000)), "(no error)");  // the XY table's two carriers
+}
+
+TEST(ScenarioCarrierSpacingTest, AnAbsentSecondLedIsNotChecked) {
+  EXPECT_EQ(error_of(two_leds(7000, 7001) + "", {"led.1.lit=false"}), "(no error)");
+}
+
+// A waypoint path's own Z sets the firmware's height (center_m does not apply to waypoints).
+TEST(ScenarioWaypointHeightTest, FirmwareHeightComesFromThePathsZ) {
+  const fs::path dir = fs::temp_directory_path() / ("scenario_z_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "flat.csv") << "t_s,x_m,y_m,z_m,heading_deg\n0,0,0,0.5,0\n1,0.1,0,0.5,0\n";
+  std::ofstream(dir / "ramp.csv") << "t_s,x_m,y_m,z_m,heading_deg\n0,0,0,0.5,0\n1,0.1,0,0.6,0\n";
+  const std::string led = "[[led]]\nfrequency_hz = 17000\nposition_m = [0, 0, 1.5]\n";
+  const auto with = [&](const char* csv, const char* extra) {
+    std::ofstream(dir / "w.toml") << led << extra << "[trajectory]\nkind = \"waypoints\"\n"
+                                  << "waypoints_csv = \"" << csv << "\"\n";
+    return (dir / "w.toml").string();
+  };
+  EXPECT_EQ(firmware_setup(load_scenario(with("flat.csv", ""))).config.z_um, 1000000);  // 1.5-0.5
+  std::string e;
+  try {
+    load_scenario(with("ramp.csv", ""));
+  } catch (const ScenarioError& x) {
+    e = x.what();
+  }
+  EXPECT_CONTAINS(e, "the waypoints' z_m varies from 0.500000 to 0.600000 m");
+  EXPECT_CONTAINS(e, "give firmware.z_m");
+  EXPECT_EQ(firmware_setup(load_scenario(with("ramp.csv", "[firmware]\nz_m = 0.95\n"))).config.z_um,
+            950000);
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -53,14 +53,15 @@ class VectorSetTest : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(base_); }
 
-  // A set with two streams: adc (40 rows) and pll (3 rows, int64 extremes).
+  // A set with two streams: adc (40 rows) and "wide" (3 rows, int64 extremes: a stream of no
+  // defined format, so no column range applies).
   void write_set(const std::string& dir, bool overwrite = false, int64_t tag = 0) {
     VectorSetWriter w(dir, overwrite);
     CsvWriter& adc = w.stream("adc", kAdcColumns);
     for (int64_t f = 0; f < 4; ++f) {
       for (int64_t s = 0; s < 10; ++s) adc.row({f, 50 * s + 6, s % 6, 100 * f + s + tag});
     }
-    CsvWriter& pll = w.stream("pll", {"frame", "freq_word"});
+    CsvWriter& pll = w.stream("wide", {"frame", "freq_word"});
     pll.row({0, std::numeric_limits<int64_t>::min()});
     pll.row({1, std::numeric_limits<int64_t>::max()});
     pll.row({2, -1});
@@ -79,7 +80,7 @@ TEST_F(VectorSetTest, RoundTripPreservesEveryValueAndTheManifest) {
   EXPECT_TRUE(set.warnings().empty());
   EXPECT_EQ(set.manifest()["format_version"], kFormatVersion);
   EXPECT_EQ(set.manifest()["generator"]["name"], "test");
-  EXPECT_EQ(set.streams(), (std::vector<std::string>{"adc", "pll"}));
+  EXPECT_EQ(set.streams(), (std::vector<std::string>{"adc", "wide"}));
   EXPECT_TRUE(set.has("adc"));
   EXPECT_FALSE(set.has("lockin"));
 
@@ -90,7 +91,7 @@ TEST_F(VectorSetTest, RoundTripPreservesEveryValueAndTheManifest) {
   EXPECT_EQ(adc.at(13, adc.col("sample")), 156);
   EXPECT_EQ(adc.at(13, adc.col("code")), 103);
 
-  const Table pll = set.load("pll");
+  const Table pll = set.load("wide");
   ASSERT_EQ(pll.rows(), 3u);
   EXPECT_EQ(pll.at(0, 1), std::numeric_limits<int64_t>::min());
   EXPECT_EQ(pll.at(1, 1), std::numeric_limits<int64_t>::max());
@@ -105,7 +106,7 @@ TEST_F(VectorSetTest, ManifestListsEveryFileWithChecksumRowsAndColumns) {
   EXPECT_EQ(adc["sha256"], sha256_file(file("adc.csv")));
   EXPECT_EQ(adc["rows"], 40);
   EXPECT_EQ(adc["columns"], nlohmann::json(kAdcColumns));
-  EXPECT_EQ(m["files"]["pll"]["rows"], 3);
+  EXPECT_EQ(m["files"]["wide"]["rows"], 3);
 }
 
 TEST_F(VectorSetTest, CsvIsCommaSeparatedIntegersWithNewlineLineEnds) {
@@ -135,7 +136,7 @@ TEST_F(VectorSetTest, Sha256OfAKnownText) {
   spit(abc, "abc");
   EXPECT_EQ(sha256_file(abc), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   EXPECT_EQ(sha256_bytes(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
-  EXPECT_NE(error_of([&] { sha256_file(file("nothing.csv")); }).find("cannot read"),
+  EXPECT_NE(error_of([&] { sha256_file(file("nothing.csv")); }).find("nothing.csv: cannot open"),
             std::string::npos);
 }
 
@@ -144,7 +145,7 @@ TEST_F(VectorSetTest, WriterDestroyedWithoutCommitLeavesNoFolder) {
   {
     VectorSetWriter w(dir_);
     tmp = w.temp_dir();
-    EXPECT_EQ(tmp, dir_ + ".tmp-" + std::to_string(::getpid()));
+    EXPECT_EQ(tmp.rfind(dir_ + ".tmp-" + std::to_string(::getpid()) + "-", 0), 0u) << tmp;
     CsvWriter& s = w.stream("adc", kAdcColumns);
     for (int64_t i = 0; i < 20000; ++i) s.row({i, i, i, i});  // past the 64 KiB flush
     EXPECT_TRUE(fs::exists(tmp + "/adc.csv"));
@@ -154,12 +155,18 @@ TEST_F(VectorSetTest, WriterDestroyedWithoutCommitLeavesNoFolder) {
   EXPECT_FALSE(fs::exists(tmp));
 }
 
-TEST_F(VectorSetTest, WriterReplacesAStaleTemporaryFolder) {
-  const std::string tmp = dir_ + ".tmp-" + std::to_string(::getpid());
-  fs::create_directories(tmp);
-  spit(tmp + "/leftover.csv", "x\n1\n");
-  write_set(dir_);
-  EXPECT_FALSE(fs::exists(tmp));
+TEST_F(VectorSetTest, TwoWritersOfOneProcessNeverShareATemporaryFolder) {
+  // gen -j: two writers at once, even of the same output path, each fill their own folder.
+  VectorSetWriter a(dir_), b(dir_);
+  EXPECT_NE(a.temp_dir(), b.temp_dir());
+  a.stream("adc", kAdcColumns).row({0, 6, 0, 1});
+  b.stream("adc", kAdcColumns).row({0, 6, 0, 2});
+  a.commit({{"generator", "a"}});
+  EXPECT_NE(error_of([&] {
+              b.commit({{"generator", "b"}});
+            }).find(dir_ + " appeared while the set was being written"),
+            std::string::npos);
+  EXPECT_EQ(VectorSet(dir_).load("adc").at(0, 3), 1);  // the first set, whole
   EXPECT_TRUE(VectorSet(dir_).warnings().empty());
 }
 
@@ -276,10 +283,10 @@ TEST_F(VectorSetTest, OneEditedByteIsReportedAsTamperedByName) {
 
 TEST_F(VectorSetTest, TruncatedFileIsReportedAsTampered) {
   write_set(dir_);
-  const std::string text = slurp(file("pll.csv"));
-  spit(file("pll.csv"), text.substr(0, text.size() - 5));
+  const std::string text = slurp(file("wide.csv"));
+  spit(file("wide.csv"), text.substr(0, text.size() - 5));
   const std::string msg = error_of([&] { VectorSet s(dir_); });
-  EXPECT_NE(msg.find(file("pll.csv") + " was changed after generation"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(file("wide.csv") + " was changed after generation"), std::string::npos) << msg;
 }
 
 TEST_F(VectorSetTest, FileChangedAfterOpeningIsCaughtByLoad) {
@@ -303,24 +310,24 @@ TEST_F(VectorSetTest, ExtraFileIsAWarningNotAnError) {
 TEST_F(VectorSetTest, LoadingAnUnknownStreamNamesTheStreamsThereAre) {
   write_set(dir_);
   const std::string msg = error_of([&] { VectorSet(dir_).load("lockin"); });
-  EXPECT_NE(msg.find("has no stream 'lockin' (its streams: adc, pll)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("has no stream 'lockin' (its streams: adc, wide)"), std::string::npos) << msg;
 }
 
 TEST_F(VectorSetTest, HeaderOrRowCountDifferentFromTheManifestIsRejected) {
   write_set(dir_);
   nlohmann::json m = nlohmann::json::parse(slurp(file("manifest.json")));
   // A consistent checksum, but a header that is not the manifest's.
-  spit(file("pll.csv"), "frame,word\n0,1\n");
-  m["files"]["pll"]["sha256"] = sha256_file(file("pll.csv"));
+  spit(file("wide.csv"), "frame,word\n0,1\n");
+  m["files"]["wide"]["sha256"] = sha256_file(file("wide.csv"));
   spit(file("manifest.json"), m.dump(2));
-  std::string msg = error_of([&] { VectorSet(dir_).load("pll"); });
+  std::string msg = error_of([&] { VectorSet(dir_).load("wide"); });
   EXPECT_NE(msg.find("header 'frame,word' differs from the columns in manifest.json"),
             std::string::npos)
       << msg;
-  spit(file("pll.csv"), "frame,freq_word\n0,1\n");
-  m["files"]["pll"]["sha256"] = sha256_file(file("pll.csv"));
+  spit(file("wide.csv"), "frame,freq_word\n0,1\n");
+  m["files"]["wide"]["sha256"] = sha256_file(file("wide.csv"));
   spit(file("manifest.json"), m.dump(2));
-  msg = error_of([&] { VectorSet(dir_).load("pll"); });
+  msg = error_of([&] { VectorSet(dir_).load("wide"); });
   EXPECT_NE(msg.find("1 rows, manifest.json says 3"), std::string::npos) << msg;
 }
 
@@ -388,7 +395,7 @@ TEST_F(VectorSetTest, NumpyAloneLoadsASetAsDocumented) {
       "        streams[name] = {c: a[:, i] for i, c in enumerate(e['columns'])}\n"
       "    return m, streams\n"
       "m, s = load_set(sys.argv[1])\n"
-      "adc, pll = s['adc'], s['pll']\n"
+      "adc, pll = s['adc'], s['wide']\n"
       "ok = (len(adc['code']) == 40 and adc['code'][13] == 103 and adc['sample'][13] == 156\n"
       "      and pll['freq_word'][0] == -2**63 and pll['freq_word'][1] == 2**63 - 1\n"
       "      and m['generator']['name'] == 'test')\n"
