@@ -14,7 +14,7 @@
 #include <sstream>
 
 #include "firmware/core/protocol.hpp"
-#include "hil/open_transport.hpp"
+#include "hil/board_link.hpp"
 #include "hil/session.hpp"
 #include "hil/vboard.hpp"
 #include "sim/frames.hpp"
@@ -198,20 +198,15 @@ struct BoardLink {
 };
 
 void open_board(BoardLink& b, const RobotOpts& o, const fw::PipelineConfig& cfg) {
-  hil::HandshakeTiming timing;
-  if (!o.board_elf.empty()) {
-    hil::VBoardConfig c;
-    c.elf = o.board_elf;
-    c.wait_for_client = true;
-    b.vboard = std::make_unique<hil::VBoard>(c);
-    b.vboard->start();
-    b.name = "virtual board " + b.vboard->pty_path();
-    b.transport = hil::open_transport(b.vboard->pty_path());
-    timing.boot_wait = std::chrono::milliseconds(0);  // nothing resets it on open
-  } else {
-    b.name = o.port;
-    b.transport = hil::open_transport(o.port);
-  }
+  hil::BoardLinkOptions bo;
+  bo.port = o.port;
+  bo.vboard_elf = o.board_elf;
+  bo.wait_for_client = true;
+  hil::BoardLink link = hil::open_board_link(bo);
+  b.vboard = std::move(link.vboard);
+  b.transport = std::move(link.transport);
+  b.name = link.name;
+  const hil::HandshakeTiming timing = link.timing;
   b.session = std::make_unique<hil::Session>(*b.transport, b.name);
   b.session->handshake(timing);
   b.session->set_mode(proto::kModeIdle, true);
