@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(hypercube_lps VERSION 0.1.0 LANGUAGES CXX)
 
-# Host code is C++20; code shared with the AVR firmware also builds as gnu++11 (see DESIGN §3).
+# Host code is C++20; code shared with the AVR firmware also builds as gnu++11 (docs/architecture.md, "Layering").
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

@@ -300,7 +300,7 @@ def firmware_kernels_table():
 def firmware_performance():
     f = fw()
     return [
-        "| figure | measured | budget (issue 5) | command, CTest |", "|---|---|---|---|",
+        "| figure | measured | budget | command, CTest |", "|---|---|---|---|",
         f"| one two-carrier frame, worst of the benchmark's eight (full calibrations, near-unity "
         f"ratios, negative values, four quadrants) | **{n(f['frame'])} cycles** "
         f"({f['frame'] / 16e3:.2f} ms) | ≤ 16,000: **met** | (1) line `frame_cycles max=`; "

@@ -44,7 +44,7 @@ static const double kAdcVrefInternal1V1 = 1.1;
 static const double kAdcVrefInternal2V56 = 2.56;
 
 struct AdcParams {
-  // Reference voltage, V (> 0, <= 15). Default AVCC = 5 V (docs/dsp.md, DESIGN §1).
+  // Reference voltage, V (> 0, <= 15). Default AVCC = 5 V (docs/dsp.md).
   double vref_v = kAdcVrefAvcc;
   // Input-referred offset, LSB: code = floor(V/LSB + offset_lsb) ideally. |offset| <= 64.
   double offset_lsb = 0.0;

@@ -1,4 +1,4 @@
-// Harness: one vector set through a board, and the checks of its result (issue 6; docs/hil.md).
+// Harness: one vector set through a board, and the checks of its result (docs/hil.md).
 //
 // run_set() configures the board for the set (SET_MODE idle with the counters reset, SET_CONFIG
 // with the set's calibration and Z, heading from the host), then streams the set's SAMPLES
@@ -67,7 +67,7 @@ struct HarnessOptions {
   // realtime: longest time without the FRAME of a new block (underrun FRAMEs do not count)
   // before the run ends as a link failure.
   std::chrono::milliseconds stall_timeout{3000};
-  // 1 ms of the 10 ms frame at 16 MHz (issue 5). Judged in lockstep with one block in flight,
+  // 1 ms of the 10 ms frame at 16 MHz (docs/performance.md). Judged in lockstep with one block in flight,
   // where a FRAME's cycles are the processing alone; in real time they include the slot and
   // UART interrupts that hit the frame's processing, and are reported, not judged.
   uint32_t cycles_budget = 16000;

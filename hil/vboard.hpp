@@ -1,5 +1,5 @@
 // VBoard: the virtual board, an ATmega2560 at 16 MHz emulated by libsimavr, running the same
-// ELF that is flashed on a Mega (CI's stand-in for the real board; DESIGN §5).
+// ELF that is flashed on a Mega (CI's stand-in for the real board; docs/hil.md).
 //
 // * UART0 is bridged to a pseudo-terminal of its own (openpty: /dev/pts/N, unique per instance,
 //   so parallel tests never collide; optionally a symlink to it at a path of the caller's

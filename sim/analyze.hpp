@@ -1,4 +1,4 @@
-// Accuracy of position estimates against ground truth (issue 4; the paper's §5.2.6 and its
+// Accuracy of position estimates against ground truth (docs/analyze.md; the paper's §5.2.6 and its
 // Figs. 13-15): residuals, bias, standard deviation per axis, RMS, the Euclidean error's mean,
 // median, 95th percentile and maximum, the normalised autocorrelation of the residuals per axis
 // (Fig. 14) and their histograms beside the Gaussian of the same mean and sigma (Fig. 15).

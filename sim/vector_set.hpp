@@ -1,4 +1,4 @@
-// Vector sets (DESIGN §4, docs/vectors.md): a folder with manifest.json and one integer CSV per
+// Vector sets (docs/vectors.md): a folder with manifest.json and one integer CSV per
 // stream. The one place that reads and writes them: generation, verification, the HIL harness
 // and the tests all go through this file.
 //

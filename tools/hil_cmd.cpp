@@ -1,5 +1,5 @@
 // `hypercube hil (--port PORT | --vboard FW.elf) SET... [--mode lockstep|realtime|analog]`: the
-// HIL check of the firmware on a board against vector sets (issue 6, docs/hil.md). Every set is
+// HIL check of the firmware on a board against vector sets (docs/hil.md). Every set is
 // loaded and checked before the board is touched (a bad set is exit 2, nothing run). Then one
 // session: the §7 handshake, and per set the harness (hil/harness.hpp). As it goes it writes,
 // under -o OUT: <set>_<mode>.frames.csv (every block's record, a line as each becomes final),

@@ -150,7 +150,7 @@ static const uint8_t kFrameLen = 66;
 static const uint8_t kSideBoard = 0;
 static const uint8_t kSideHost = 1;
 
-// Modes (DESIGN §5).
+// Modes (docs/firmware.md).
 static const uint8_t kModeIdle = 0;         // nothing sampled, no FRAME
 static const uint8_t kModeLive = 1;         // timer-driven ADC, FRAME at the board's 100 Hz
 static const uint8_t kModeHilRealtime = 2;  // same schedule, codes from the FIFO, board's 100 Hz

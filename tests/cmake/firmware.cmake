@@ -53,7 +53,7 @@ add_test(NAME Firmware.ElfBuilds COMMAND ${CMAKE_COMMAND} --build ${HC_FIRMWARE_
 set_tests_properties(Firmware.ElfBuilds PROPERTIES LABELS unit TIMEOUT 600
                      FIXTURES_SETUP firmware_elf RESOURCE_LOCK firmware_build)
 
-# Budgets of issue 5: flash <= 32 KiB, static RAM (data + bss) <= 4 KiB of the 8 KiB.
+# The firmware's budgets (docs/performance.md): flash <= 32 KiB, static RAM (data + bss) <= 4 KiB of the 8 KiB.
 add_test(NAME Firmware.FitsFlashAndRamBudgets
          COMMAND ${CMAKE_COMMAND} -DHC_SIZE_ELF=${HC_FIRMWARE_ELF} -DHC_FLASH_MAX=32768
                  -DHC_RAM_MAX=4096 -DHC_AVR_SIZE=${HC_TEST_AVR_SIZE}

@@ -1,4 +1,4 @@
-# `hypercube hil` against the virtual board running the real firmware ELF (label hil; issue 6's
+# `hypercube hil` against the virtual board running the real firmware ELF (label hil; the
 # CI runs): every committed vector set in lockstep, one set for 5 s in real time (the 100 Hz
 # timing), analog mode, the flashing path through avrdude and the virtual bootloader, a run with
 # 1 % of the link's bytes corrupted, and the errors a user meets (label cli).

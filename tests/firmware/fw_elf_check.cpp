@@ -412,7 +412,7 @@ int main(int argc, char** argv) {
                 100.0 * static_cast<double>(g_vector_cycles[i]) / static_cast<double>(lc));
   }
   // Total CPU load: every interrupt handler plus the main loop's per-frame work outside them
-  // (issue 5's budget: 25 %).
+  // (the budget: 25 %, docs/performance.md).
   const double send_load = 100.0 * static_cast<double>(g_send_cycles) / static_cast<double>(lc);
   std::printf(
       "live: CPU load %.1f %% = interrupt handlers %.1f %% + send_frame outside them %.1f %% "
