@@ -452,40 +452,9 @@ void check_accuracy(SetResult& r, const Stimulus& st) {
     a.paper_sigma_x_mm = (*st.paper_sigma_mm)[0];
     a.paper_sigma_y_mm = (*st.paper_sigma_mm)[1];
   }
-  // The board's frames as a frames.csv table (lost frames left out, truth rows to match), so
-  // the statistics are exactly `hypercube analyze`'s.
+  // The statistics are exactly `hypercube analyze`'s on the same tables.
   vec::Table frames, truth;
-  frames.columns = sim::frames_columns();
-  truth.columns = st.truth.columns;
-  const size_t n = st.blocks.size();
-  const size_t g_locked[2] = {sim::frames_col(0, "locked"), sim::frames_col(1, "locked")};
-  for (const FrameRecord& rec : r.records) {
-    if (!rec.received) continue;
-    const size_t g = rec.frame_index % n;
-    std::vector<int64_t> row(frames.columns.size(), 0);
-    row[st.golden.col("frame")] = rec.frame_index;
-    row[st.golden.col("heading_turns")] = rec.board.heading_turns;
-    for (int k = 0; k < fw::kCarriers; ++k) {
-      row[g_locked[k]] = st.golden.at(g, g_locked[k]);
-      row[sim::frames_col(k, "flags")] = rec.board.carrier[k].flags;
-      row[sim::frames_col(k, "s_phi_q29")] = rec.board.carrier[k].s_phi_q29;
-      row[sim::frames_col(k, "s_psi_q29")] = rec.board.carrier[k].s_psi_q29;
-      row[sim::frames_col(k, "xs_um")] = st.golden.at(g, sim::frames_col(k, "xs_um"));
-      row[sim::frames_col(k, "ys_um")] = st.golden.at(g, sim::frames_col(k, "ys_um"));
-      row[sim::frames_col(k, "x_um")] = rec.board.carrier[k].x_um;
-      row[sim::frames_col(k, "y_um")] = rec.board.carrier[k].y_um;
-    }
-    frames.data.insert(frames.data.end(), row.begin(), row.end());
-    for (size_t c = 0; c < truth.columns.size(); ++c) {
-      // truth's own frame column follows the stream's frame number; time advances with it
-      int64_t v = st.truth.at(g, c);
-      if (truth.columns[c] == "frame") v = rec.frame_index;
-      if (truth.columns[c] == "t_us")
-        v += static_cast<int64_t>(
-            std::llround(static_cast<double>(rec.frame_index - g) * st.frame_period_us));
-      truth.data.push_back(v);
-    }
-  }
+  board_frame_tables(r.records, st, &frames, &truth);
   try {
     const sim::Track track = sim::vector_set_track(frames, truth, st.setup, a.carrier);
     a.frames_used = track.used();
@@ -574,6 +543,45 @@ void check_link(SetResult& r, const HarnessOptions& o) {
 }
 
 }  // namespace
+
+void board_frame_tables(const std::vector<FrameRecord>& records, const Stimulus& st,
+                        vec::Table* frames_out, vec::Table* truth_out) {
+  vec::Table& frames = *frames_out;
+  vec::Table& truth = *truth_out;
+  frames = {};
+  truth = {};
+  frames.columns = sim::frames_columns();
+  truth.columns = st.truth.columns;
+  const size_t n = st.blocks.size();
+  const size_t g_locked[2] = {sim::frames_col(0, "locked"), sim::frames_col(1, "locked")};
+  for (const FrameRecord& rec : records) {
+    if (!rec.received) continue;
+    const size_t g = rec.frame_index % n;
+    std::vector<int64_t> row(frames.columns.size(), 0);
+    row[st.golden.col("frame")] = rec.frame_index;
+    row[st.golden.col("heading_turns")] = rec.board.heading_turns;
+    for (int k = 0; k < fw::kCarriers; ++k) {
+      row[g_locked[k]] = st.golden.at(g, g_locked[k]);
+      row[sim::frames_col(k, "flags")] = rec.board.carrier[k].flags;
+      row[sim::frames_col(k, "s_phi_q29")] = rec.board.carrier[k].s_phi_q29;
+      row[sim::frames_col(k, "s_psi_q29")] = rec.board.carrier[k].s_psi_q29;
+      row[sim::frames_col(k, "xs_um")] = st.golden.at(g, sim::frames_col(k, "xs_um"));
+      row[sim::frames_col(k, "ys_um")] = st.golden.at(g, sim::frames_col(k, "ys_um"));
+      row[sim::frames_col(k, "x_um")] = rec.board.carrier[k].x_um;
+      row[sim::frames_col(k, "y_um")] = rec.board.carrier[k].y_um;
+    }
+    frames.data.insert(frames.data.end(), row.begin(), row.end());
+    for (size_t c = 0; c < truth.columns.size(); ++c) {
+      // truth's own frame column follows the stream's frame number; time advances with it
+      int64_t v = st.truth.at(g, c);
+      if (truth.columns[c] == "frame") v = rec.frame_index;
+      if (truth.columns[c] == "t_us")
+        v += static_cast<int64_t>(
+            std::llround(static_cast<double>(rec.frame_index - g) * st.frame_period_us));
+      truth.data.push_back(v);
+    }
+  }
+}
 
 void evaluate(SetResult& r, const Stimulus& st, const HarnessOptions& o) {
   // Analog mode's bit-exact check is its own (board frames against the host core on the traced

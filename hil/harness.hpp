@@ -134,6 +134,12 @@ class RealtimeFeed {
   double min_offset_s_ = 0;
 };
 
+// The board's frames as the set's frames.csv table, and the truth rows that go with them (lost
+// frames left out; a stream longer than the set repeats it, its time running on): what the
+// accuracy check and `hypercube analyze LOG --set SET` compute the statistics on.
+void board_frame_tables(const std::vector<FrameRecord>& records, const Stimulus& st,
+                        vec::Table* frames, vec::Table* truth);
+
 // The checks of a run whose records (and link.board_status) are filled.
 void evaluate(SetResult& r, const Stimulus& st, const HarnessOptions& o);
 

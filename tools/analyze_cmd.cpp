@@ -10,12 +10,16 @@
 #include <numbers>
 #include <sstream>
 
+#include "hil/harness.hpp"
+#include "hil/recording.hpp"
+#include "hil/stimulus.hpp"
 #include "sim/analyze.hpp"
 #include "sim/calibrate.hpp"
 #include "sim/frames.hpp"
 #include "sim/input_file.hpp"
 #include "sim/vector_set.hpp"
 #include "tools/command.hpp"
+#include "tools/hil_report.hpp"
 #include "tools/numeric_options.hpp"
 #include "tools/plot.hpp"
 
@@ -30,6 +34,7 @@ struct AnalyzeOpts {
   std::string out;
   int carrier = -1;
   std::string calibration;
+  std::string set;  // the vector set a hil frame log ran
   std::string format = "png";
   double budget_mm = -1;
   double max_lag_s = 2.0;
@@ -83,6 +88,29 @@ sim::Analysis load_vector_set(const AnalyzeOpts& o, const sim::AnalyzeOptions& a
   a.recomputed = recomputed;
   const auto& sc = set.manifest().value("scenario", nlohmann::json::object());
   if (sc.is_object() && sc.contains("name") && sc["name"].is_string()) a.scenario = sc["name"];
+  return a;
+}
+
+// Input 3: the board's frames that `hypercube hil` logged for a set (<set>_<mode>.frames.csv),
+// against that set's truth: the statistics of the run's accuracy check (hil::board_frame_tables).
+sim::Analysis load_frame_log(const std::string& text, const AnalyzeOpts& o,
+                             const sim::AnalyzeOptions& ao) {
+  const hil::Stimulus st = hil::load_stimulus(o.set);
+  std::vector<hil::FrameRecord> records;
+  try {
+    records = parse_frame_log(text, o.input);
+  } catch (const std::invalid_argument& e) {
+    throw sim::AnalyzeError(e.what());
+  }
+  size_t lost = 0;
+  for (const auto& r : records) lost += r.received ? 0 : 1;
+  vec::Table frames, truth;
+  hil::board_frame_tables(records, st, &frames, &truth);
+  sim::Analysis a = sim::analyze_vector_set(frames, truth, st.setup, o.carrier, ao, o.input);
+  a.notes.push_back(std::to_string(records.size() - lost) +
+                    " frames of the board against the "
+                    "truth of " +
+                    o.set + (lost ? ", " + std::to_string(lost) + " lost left out" : ""));
   return a;
 }
 
@@ -265,19 +293,37 @@ int run_analyze(const AnalyzeOpts& o) {
   // Everything is read and checked before anything is written: bad input leaves no files.
   try {
     if (fs::is_directory(o.input)) {
+      if (!o.set.empty())
+        throw sim::AnalyzeError("--set applies to a frame log of `hypercube hil`, not to a set");
       a = load_vector_set(o, ao);
     } else {
       if (!o.calibration.empty())
         throw sim::AnalyzeError(
             "--calibration applies to a vector set (it re-runs the firmware "
             "core on the set's ADC codes), not to a recorded run");
-      if (o.carrier >= 0)
-        throw sim::AnalyzeError("--carrier applies to a vector set, not to a recorded run");
+      if (o.carrier >= 0 && o.set.empty())
+        throw sim::AnalyzeError(
+            "--carrier applies to a vector set or a frame log with --set, not to a recorded run");
       if (!fs::exists(o.input))
         throw sim::AnalyzeError(o.input +
                                 ": no such file or folder (give a vector set folder or "
                                 "a recorded-run CSV)");
-      a = sim::analyze_recorded_run(read_text(o.input), o.input, ao);
+      const std::string text = read_text(o.input);
+      if (!o.set.empty()) {
+        a = load_frame_log(text, o, ao);
+      } else if (text.rfind("frame_index,received,", 0) == 0) {
+        throw sim::AnalyzeError(o.input +
+                                ": a frame log of `hypercube hil`: its truth is the set's, give "
+                                "the set it ran with --set SET");
+      } else if (text.rfind(
+                     hil::recording_columns().front() + "," + hil::recording_columns()[1] + ",",
+                     0) == 0) {
+        throw sim::AnalyzeError(o.input +
+                                ": a recording of `hypercube record`: it holds no reference to "
+                                "measure against (docs/recording.md says how to add one)");
+      } else {
+        a = sim::analyze_recorded_run(text, o.input, ao);
+      }
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hypercube analyze: %s\n", e.what());
@@ -327,6 +373,9 @@ const CommandRegistrar reg(60, [](CLI::App& app) {
       ->required();
   c->add_option("-o,--out", o->out,
                 "output folder: summary.json, per track <name>/ plots and their data (CSV)");
+  c->add_option("--set", o->set,
+                "input is a frame log of `hypercube hil`: the vector set it ran (its truth)")
+      ->check(CLI::ExistingDirectory);
   c->add_option("--carrier", o->carrier, "vector set: analyse only this carrier (0 or 1)")
       ->check(IntegerIn(0, 1));
   c->add_option("--calibration", o->calibration,

@@ -1,6 +1,7 @@
 #include "tools/hil_report.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdarg>
 #include <ctime>
@@ -1024,6 +1025,94 @@ std::string frame_log_line(const hil::FrameRecord& rec) {
          std::to_string(c.s_psi_q29) + "," + std::to_string(c.x_um) + "," + std::to_string(c.y_um);
   }
   return s;
+}
+
+namespace {
+
+// One CSV line split at commas outside double quotes ("" inside quotes is a quote).
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> f(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char ch = line[i];
+    if (quoted) {
+      if (ch == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        f.back() += '"';
+        ++i;
+      } else if (ch == '"') {
+        quoted = false;
+      } else {
+        f.back() += ch;
+      }
+    } else if (ch == '"') {
+      quoted = true;
+    } else if (ch == ',') {
+      f.emplace_back();
+    } else {
+      f.back() += ch;
+    }
+  }
+  return f;
+}
+
+}  // namespace
+
+std::vector<hil::FrameRecord> parse_frame_log(const std::string& text, const std::string& origin) {
+  const std::vector<std::string> cols = frame_log_columns();
+  std::vector<hil::FrameRecord> out;
+  std::istringstream in(text);
+  std::string line;
+  size_t line_no = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    const std::vector<std::string> f = split_csv_line(line);
+    const std::string at = origin + ":" + std::to_string(line_no) + ": ";
+    if (!header) {
+      if (f != cols)
+        throw std::invalid_argument(at + "not a frame log of `hypercube hil` (its header is " +
+                                    line.substr(0, 60) + "...)");
+      header = true;
+      continue;
+    }
+    if (f.size() != cols.size())
+      throw std::invalid_argument(at + std::to_string(f.size()) + " fields, the header has " +
+                                  std::to_string(cols.size()));
+    auto num = [&](size_t c, int64_t lo, int64_t hi) {
+      int64_t v = 0;
+      const char* b = f[c].data();
+      const char* e = b + f[c].size();
+      const auto r = std::from_chars(b, e, v);
+      if (f[c].empty() || r.ec != std::errc() || r.ptr != e || v < lo || v > hi)
+        throw std::invalid_argument(at + "column " + std::to_string(c + 1) + " '" + cols[c] +
+                                    "': '" + f[c] + "' is not an integer in [" +
+                                    std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      return v;
+    };
+    hil::FrameRecord r;
+    r.frame_index = static_cast<uint32_t>(num(0, 0, UINT32_MAX));
+    r.received = num(1, 0, 1) == 1;
+    r.lost_reason = f[3];
+    if (r.received) {
+      r.exact = num(2, 0, 1) == 1;
+      r.board.timestamp_us = static_cast<uint32_t>(num(5, 0, UINT32_MAX));
+      r.board.heading_turns = static_cast<uint32_t>(num(10, 0, UINT32_MAX));
+      for (int k = 0; k < fw::kCarriers; ++k) {
+        const size_t c0 = 17 + 5 * static_cast<size_t>(k);
+        auto& c = r.board.carrier[k];
+        c.flags = static_cast<uint8_t>(num(c0, 0, 255));
+        c.s_phi_q29 = static_cast<int32_t>(num(c0 + 1, INT32_MIN, INT32_MAX));
+        c.s_psi_q29 = static_cast<int32_t>(num(c0 + 2, INT32_MIN, INT32_MAX));
+        c.x_um = static_cast<int32_t>(num(c0 + 3, INT32_MIN, INT32_MAX));
+        c.y_um = static_cast<int32_t>(num(c0 + 4, INT32_MIN, INT32_MAX));
+      }
+    }
+    out.push_back(r);
+  }
+  if (!header) throw std::invalid_argument(origin + ": empty, not a frame log of `hypercube hil`");
+  return out;
 }
 
 std::string frame_log_path(const std::string& out_dir, const hil::SetResult& r) {

@@ -85,6 +85,11 @@ std::string frame_log_path(const std::string& out_dir, const hil::SetResult& r);
 
 // The header line's columns, in order.
 std::vector<std::string> frame_log_columns();
+// A frame log read back (`hypercube analyze LOG --set SET`): one record per line, the board's
+// fields of received frames (frame_index, heading, per carrier flags, sums, X, Y). Throws
+// std::invalid_argument "origin:line: ..." for a header that is not the frame log's, a wrong
+// field count or a field that is not an integer in its range.
+std::vector<hil::FrameRecord> parse_frame_log(const std::string& text, const std::string& origin);
 // One CSV line (without the line end) for a record.
 std::string frame_log_line(const hil::FrameRecord& rec);
 

@@ -55,3 +55,14 @@ if(TARGET hc_hil AND HC_FIRMWARE_ELF)
                          LABELS docs FIXTURES_REQUIRED hc_recording_killed)
   endif()
 endif()
+
+# `hypercube analyze` reads a frame log of `hypercube hil` against its set: the same summary as
+# `analyze` on the set (tests/cli/analyze_frame_log.sh).
+if(TARGET hc_hil AND HC_FIRMWARE_ELF)
+  add_test(NAME cli.analyze.hil_frame_log_with_its_set_gives_the_sets_summary
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze_frame_log.sh $<TARGET_FILE:hypercube>
+                   ${HC_FIRMWARE_ELF} ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table
+                   ${CMAKE_CURRENT_BINARY_DIR}/record_runs/analyze_frame_log)
+  set_tests_properties(cli.analyze.hil_frame_log_with_its_set_gives_the_sets_summary PROPERTIES
+                       LABELS cli TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS: ")
+endif()

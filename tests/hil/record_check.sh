@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # record_check.sh CASE HYPERCUBE FW.elf OUT: `hypercube record` on the virtual board.
-#   seconds   record 2 s: exit 0, ~200 frames, all in order at 100 Hz, the end line says clean
+#   seconds   record 2 s: exit 0, ~200 frames, all in order at 100 Hz, the end line says clean;
+#             analyze refuses it naming it a recording (it holds no reference)
 #   kill      record until killed, SIGKILL once 50 frames are in the file: every line left is
 #             complete, the frames in order, no end line saying clean
 #   silent    record a `hypercube vboard` process through its pty (--port), then freeze it: the
@@ -20,6 +21,10 @@ case $case_ in
     # A little host jitter, never a lost frame: 2 s of the host's clock is about 200 frames.
     n=$(grep -c '^[0-9]' "$rec")
     [ "$n" -le 210 ] || { echo "FAIL: $n frames in 2 s"; exit 1; }
+    # analyze refuses it by name (no reference in it), not as a malformed run
+    err=$("$hc" analyze "$rec" 2>&1); rc=$?
+    [ "$rc" -eq 2 ] && case $err in *"a recording of"*) ;; *) false ;; esac ||
+      { echo "FAIL: analyze on a recording: exit $rc: $err"; exit 1; }
     ;;
   kill)
     "$hc" record --vboard "$fw" -o "$rec" -q >/dev/null 2>&1 &
