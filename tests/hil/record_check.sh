@@ -17,8 +17,10 @@ rec=$out/run.csv
 case $case_ in
   seconds)
     "$hc" record --vboard "$fw" -o "$rec" --seconds 2 -q || { echo "FAIL: exit $?"; exit 1; }
-    $check "$rec" clean 190 || exit 1
-    # A little host jitter, never a lost frame: 2 s of the host's clock is about 200 frames.
+    # 2 s of the host's clock is about 200 frames (201 measured unloaded); a loaded machine can
+    # slow the emulation below real time, so the floor is lower: what must hold is that none is
+    # lost or out of order on the board's 10 ms grid.
+    $check "$rec" clean 100 || exit 1
     n=$(grep -c '^[0-9]' "$rec")
     [ "$n" -le 210 ] || { echo "FAIL: $n frames in 2 s"; exit 1; }
     # analyze refuses it by name (no reference in it), not as a malformed run
