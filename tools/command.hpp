@@ -28,6 +28,23 @@ struct RegisteredCommand {
 };
 std::vector<RegisteredCommand>& registered_commands();
 
+// The board a command talks to, the same options everywhere: --port PORT (a real Mega, or a pty
+// of `hypercube vboard`) or --vboard FW.elf (the virtual board in-process), exactly one of them.
+inline void add_board_options(CLI::App* sub, std::string& port, std::string& vboard_elf) {
+  auto* p = sub->add_option("--port", port,
+                            "serial port of a real Mega (/dev/ttyACM0), or a pty of "
+                            "`hypercube vboard`");
+  auto* v = sub->add_option("--vboard", vboard_elf,
+                            "run the virtual board in-process with this firmware ELF");
+  p->excludes(v);
+  v->excludes(p);
+}
+// Call from the subcommand's callback: exactly one board was given.
+inline void require_one_board(const CLI::App* sub) {
+  if (sub->count("--port") + sub->count("--vboard") != 1)
+    throw CLI::ValidationError(sub->get_name(), "give the board: --port PORT or --vboard FW.elf");
+}
+
 }  // namespace hc::tools
 
 #endif  // HC_TOOLS_COMMAND_HPP

@@ -305,13 +305,7 @@ const CommandRegistrar kHil(60, [](CLI::App& app) {
       "hil",
       "HIL check: stream vector sets to a board (a real Mega or the virtual board) and compare "
       "its frames bit for bit, its 100 Hz timing and its accuracy (docs/hil.md)");
-  auto* port = sub->add_option("--port", o->port,
-                               "serial port of a real Mega (/dev/ttyACM0), or a pty of "
-                               "`hypercube vboard`");
-  auto* vb = sub->add_option("--vboard", o->vboard_elf,
-                             "run the virtual board in-process with this firmware ELF");
-  port->excludes(vb);
-  vb->excludes(port);
+  add_board_options(sub, o->port, o->vboard_elf);
   sub->add_option("sets", o->sets, "vector set folders")->required()->check(CLI::ExistingDirectory);
   sub->add_option("--mode", o->mode, "lockstep (default), realtime or analog (virtual board)")
       ->check(CLI::IsMember({"lockstep", "realtime", "analog"}));
@@ -343,10 +337,7 @@ const CommandRegistrar kHil(60, [](CLI::App& app) {
       ->check(IntegerIn(1, 3600));
   sub->add_flag("--no-report", o->no_report, "skip report.html and its plots");
   sub->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
-  sub->callback([sub] {
-    if (sub->count("--port") + sub->count("--vboard") != 1)
-      throw CLI::ValidationError("hil", "give the board: --port PORT or --vboard FW.elf");
-  });
+  sub->callback([sub] { require_one_board(sub); });
   return std::pair<CLI::App*, Runner>(sub, [o] { return run_hil(*o); });
 });
 

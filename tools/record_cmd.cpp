@@ -158,22 +158,13 @@ const CommandRegistrar kRecord(65, [](CLI::App& app) {
       "record",
       "record a board in live mode: every FRAME as it arrives, flushed line by line "
       "(docs/recording.md)");
-  auto* port = sub->add_option("--port", o->port,
-                               "serial port of a real Mega (/dev/ttyACM0), or a pty of "
-                               "`hypercube vboard`");
-  auto* vb = sub->add_option("--vboard", o->vboard_elf,
-                             "run the virtual board in-process with this firmware ELF");
-  port->excludes(vb);
-  vb->excludes(port);
+  add_board_options(sub, o->port, o->vboard_elf);
   sub->add_option("-o,--out", o->out, "the recording to create (never overwritten)")->required();
   sub->add_option("--seconds", o->seconds, "stop after this long (default: at Ctrl-C)");
   sub->add_option("--silence", o->silence_s,
                   "end the recording when no FRAME comes for this long, s (default 1)");
   sub->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
-  sub->callback([sub] {
-    if (sub->count("--port") + sub->count("--vboard") != 1)
-      throw CLI::ValidationError("record", "give the board: --port PORT or --vboard FW.elf");
-  });
+  sub->callback([sub] { require_one_board(sub); });
   return std::pair<CLI::App*, Runner>(sub, [o] { return run_record(*o); });
 });
 
