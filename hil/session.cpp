@@ -309,9 +309,7 @@ proto::ConfigResultMsg Session::set_config(const p::DeviceConfig& config) {
   uint8_t image[p::kDeviceConfigLen];
   p::put_device_config(config, image);
   for (uint8_t part = 0; part < p::kConfigParts; ++part) {
-    p::SetConfigPart m{};
-    m.part = part;
-    std::copy_n(image + part * p::kConfigPartBytes, p::kConfigPartBytes, m.bytes);
+    const p::SetConfigPart m = p::config_part(image, part);
     request([&] { return send(p::encode_set_config, m); },
             [&](const Message& x, uint16_t seq) {
               return ack_for(x, p::msg::kSetConfig, seq, port_, "SET_CONFIG");

@@ -252,6 +252,15 @@ struct SetConfigPart {  // host -> board: bytes [26 part, 26 part + 26) of the i
   uint8_t bytes[kConfigPartBytes];
 };
 
+// Part `part` of a configuration image (put_device_config's kDeviceConfigLen bytes): what the
+// host sends as SET_CONFIG number `part`.
+inline SetConfigPart config_part(const uint8_t* image, uint8_t part) {
+  SetConfigPart m;
+  m.part = part;
+  for (uint8_t i = 0; i < kConfigPartBytes; ++i) m.bytes[i] = image[part * kConfigPartBytes + i];
+  return m;
+}
+
 struct CommitConfigMsg {  // host -> board: apply the staged image if its CRC is this one
   uint16_t crc;           // crc16 of the 104-byte image (put_device_config)
 };

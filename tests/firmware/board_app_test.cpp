@@ -153,9 +153,7 @@ class BoardAppTest : public ::testing::Test {
     uint8_t image[p::kDeviceConfigLen];
     p::put_device_config(c, image);
     for (uint8_t part = 0; part < p::kConfigParts; ++part) {
-      p::SetConfigPart m{};
-      m.part = part;
-      std::copy_n(image + part * p::kConfigPartBytes, p::kConfigPartBytes, m.bytes);
+      const p::SetConfigPart m = p::config_part(image, part);
       send(p::encode_set_config, m);
       one_reply(p::msg::kAck);
     }

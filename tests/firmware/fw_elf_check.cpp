@@ -151,9 +151,7 @@ bool upload_config(avr_irq_t* in, const p::DeviceConfig& c, p::ConfigResultMsg* 
   uint8_t image[p::kDeviceConfigLen];
   p::put_device_config(c, image);
   for (uint8_t part = 0; part < p::kConfigParts; ++part) {
-    p::SetConfigPart m{};
-    m.part = part;
-    std::copy_n(image + part * p::kConfigPartBytes, p::kConfigPartBytes, m.bytes);
+    const p::SetConfigPart m = p::config_part(image, part);
     send(p::encode_set_config, m);
     if (!wait_msg(in, 16000 * 50) || g_msgs.back().type != p::msg::kAck) return false;
   }
