@@ -11,6 +11,7 @@ BoardLink open_board_link(const BoardLinkOptions& o) {
     c.elf = o.vboard_elf;
     c.realtime = o.realtime;
     c.wait_for_client = o.wait_for_client;
+    c.eeprom_file = o.eeprom_file;
     b.vboard = std::make_unique<VBoard>(c);
     b.vboard->start();
     b.name = "virtual board " + b.vboard->pty_path();

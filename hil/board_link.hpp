@@ -19,6 +19,7 @@ struct BoardLinkOptions {
   std::string vboard_elf;        // the virtual board running this ELF
   bool realtime = false;         // virtual board: emulated time paced to the wall clock
   bool wait_for_client = false;  // virtual board: hold at cycle 0 until the link is open
+  std::string eeprom_file;       // virtual board: its EEPROM kept in this file ("" = erased)
 };
 
 struct BoardLink {

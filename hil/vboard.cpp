@@ -17,10 +17,12 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <vector>
 
 extern "C" {
 #include <avr_adc.h>
+#include <avr_eeprom.h>
 #include <avr_ioport.h>
 #include <avr_uart.h>
 #include <sim_avr.h>
@@ -495,7 +497,34 @@ struct VBoard::Sim {
   static void on_ubrr(avr_irq_t*, uint32_t, void* param) {
     static_cast<Sim*>(param)->baud_written = true;
   }
+  // EECR written with EEPE (bit 1) set: the chip starts one EEPROM byte write.
+  static void on_eecr(avr_irq_t*, uint32_t value, void* param) {
+    if (!(value & 0x02u)) return;
+    Sim* s = static_cast<Sim*>(param);
+    const uint64_t n = s->owner->eeprom_writes_.fetch_add(1) + 1;
+    if (n == s->owner->eeprom_cut_at_.load()) s->eeprom_cut = true;
+  }
+  bool eeprom_cut = false;  // reset_at_eeprom_write's write happened: reset after this instruction
 };
+
+namespace {
+
+constexpr uint16_t kEecr = 0x3F;  // data-space address of EECR (ATmega2560 datasheet §8.8)
+
+// The ATmega2560's EEPROM inside simavr (avr->eeprom is not public: the eeprom module's ioctl
+// hands out its buffer).
+uint8_t* eeprom_bytes(avr_t* avr, uint32_t* size) {
+  // With ee = nullptr the ioctl points ee at the buffer (some simavr versions return -1 even
+  // then, so the pointer is what tells).
+  avr_eeprom_desc_t d{};
+  d.size = avr->e2end + 1u;
+  avr_ioctl(avr, AVR_IOCTL_EEPROM_GET, &d);
+  if (!d.ee) return nullptr;
+  *size = d.size;
+  return d.ee;
+}
+
+}  // namespace
 
 VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make_unique<Sim>()) {
   static std::once_flag once;
@@ -589,6 +618,26 @@ VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make
   avr_irq_t* ubrr = avr_iomem_getirq(avr, kUbrr0l, nullptr, AVR_IOMEM_IRQ_ALL);
   avr_irq_set_flags(ubrr, static_cast<uint8_t>(avr_irq_get_flags(ubrr) & ~IRQ_FLAG_FILTERED));
   avr_irq_register_notify(ubrr, Sim::on_ubrr, &s);
+  avr_irq_t* eecr = avr_iomem_getirq(avr, kEecr, nullptr, AVR_IOMEM_IRQ_ALL);
+  avr_irq_set_flags(eecr, static_cast<uint8_t>(avr_irq_get_flags(eecr) & ~IRQ_FLAG_FILTERED));
+  avr_irq_register_notify(eecr, Sim::on_eecr, &s);
+  if (!config_.eeprom_file.empty()) {
+    uint32_t size = 0;
+    uint8_t* ee = eeprom_bytes(avr, &size);
+    if (!ee) fail("libsimavr: the atmega2560 core has no EEPROM");
+    std::error_code ec;
+    if (std::filesystem::exists(config_.eeprom_file, ec)) {
+      std::ifstream in(config_.eeprom_file, std::ios::binary);
+      std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
+                              std::istreambuf_iterator<char>());
+      if (!in.good() && !in.eof()) fail("EEPROM file " + config_.eeprom_file + ": unreadable");
+      if (bytes.size() != size)
+        fail("EEPROM file " + config_.eeprom_file + ": " + std::to_string(bytes.size()) +
+             " bytes, the ATmega2560's EEPROM has " + std::to_string(size) +
+             " (not a virtual board's EEPROM file?)");
+      std::memcpy(ee, bytes.data(), size);
+    }
+  }
   for (uint8_t c = 0; c < kSimavrAdcChannels; ++c)
     s.adc[c] = avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + c);
   if (!s.uart_in || !s.adc[0]) fail("libsimavr: the atmega2560 core lacks UART0 or ADC irqs");
@@ -854,6 +903,13 @@ void VBoard::run() {
     while (avr->cycle < end) {
       state = avr_run(avr);
       if (state == cpu_Done || state == cpu_Crashed) break;
+      if (s.eeprom_cut) {
+        s.eeprom_cut = false;
+        eeprom_cut_at_.store(0);
+        do_reset();
+        state = avr->state;
+        break;
+      }
     }
     s.snapshot_pins();  // before the cycle count: a waiter on the cycle sees these levels
     cycles_.store(avr->cycle);
@@ -899,11 +955,31 @@ void VBoard::run() {
     const ssize_t w = ::write(master_fd_, s.tx.data(), s.tx.size());
     (void)w;
   }
+  if (!config_.eeprom_file.empty()) {
+    // As a real board keeps its EEPROM unpowered: written whole, then renamed over the old file.
+    const std::vector<uint8_t> ee = eeprom();
+    const std::string tmp = config_.eeprom_file + ".tmp";
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(ee.data()), static_cast<std::streamsize>(ee.size()));
+    out.close();
+    std::error_code ec;
+    if (out.good()) std::filesystem::rename(tmp, config_.eeprom_file, ec);
+    if (!out.good() || ec) {
+      if (why.empty()) why = "cannot write the EEPROM file " + config_.eeprom_file;
+      std::filesystem::remove(tmp, ec);
+    }
+  }
   if (!why.empty()) {
     std::lock_guard<std::mutex> l(mu_);
     failure_ = why;
   }
   running_.store(false);
+}
+
+std::vector<uint8_t> VBoard::eeprom() const {
+  uint32_t size = 0;
+  const uint8_t* ee = eeprom_bytes(sim_->avr, &size);
+  return ee ? std::vector<uint8_t>(ee, ee + size) : std::vector<uint8_t>();
 }
 
 }  // namespace hc::hil

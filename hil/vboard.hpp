@@ -34,6 +34,9 @@
 // * Optionally Debian's stk500v2 Mega bootloader is loaded at 0x3E000 and the reset vector set
 //   to it (BOOTRST), so the real avrdude command flashes the virtual board; with reset_on_open
 //   the board resets each time a client opens the pty, like a Mega's DTR auto-reset.
+// * EEPROM: erased (0xFF) at start unless eeprom_file names a file, which then holds the 4 KiB
+//   EEPROM across runs like a real board's: loaded at construction if it exists, written
+//   (atomically) when the emulation stops. A reset() keeps the EEPROM, as on the chip.
 //
 // All simavr calls happen on the emulation thread; the public methods are thread-safe.
 #ifndef HC_HIL_VBOARD_HPP
@@ -135,6 +138,7 @@ struct VBoardConfig {
   std::string link_path;         // optional symlink to the pty (replaced if it is a symlink)
   std::vector<AdcEvent> adc_schedule;
   uint64_t max_cycles = 0;  // stop the emulation at this cycle (0 = run until stop())
+  std::string eeprom_file;  // the EEPROM kept in this file across runs ("" = erased at start)
 };
 
 struct VBoardStats {
@@ -213,6 +217,16 @@ class VBoard {
   bool realtime() const { return realtime_.load(); }
   void set_reset_on_open(bool on) { reset_on_open_.store(on); }
   void reset();  // resets the AVR (the reset button) at the next instruction boundary
+  // The EEPROM's bytes (4096) now: a copy taken on the calling thread (a byte being written at
+  // that instant may be old or new, as a power cut would leave it).
+  std::vector<uint8_t> eeprom() const;
+  // EEPROM byte writes the firmware started since power-up (every EEPE strobe).
+  uint64_t eeprom_writes() const { return eeprom_writes_.load(); }
+  // A power cut in the middle of an EEPROM save, exact to the instruction: the AVR resets right
+  // after the instruction that makes eeprom_writes() reach n (once; 0 = off). simavr completes
+  // each byte write at once, so a whole save takes microseconds and no wall-clock reset() can
+  // land inside it.
+  void reset_at_eeprom_write(uint64_t n) { eeprom_cut_at_.store(n); }
 
   uint64_t cycles() const { return cycles_.load(); }
   double emulated_seconds() const { return static_cast<double>(cycles()) / config_.frequency_hz; }
@@ -241,7 +255,7 @@ class VBoard {
   std::atomic<bool> running_{false}, stop_{false}, started_{false};
   std::atomic<bool> realtime_{false}, reset_on_open_{false}, reset_request_{false};
   std::atomic<uint64_t> cycles_{0}, bytes_to_board_{0}, bytes_from_board_{0}, dropped_{0},
-      resets_{0}, adc_applied_{0};
+      resets_{0}, adc_applied_{0}, eeprom_writes_{0}, eeprom_cut_at_{0};
   std::atomic<uint32_t> baud_{0};
   std::atomic<int> cpu_state_{-1};
   mutable std::mutex mu_;  // guards the pending ADC and pin changes, the trigger and failure_
