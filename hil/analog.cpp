@@ -8,7 +8,7 @@
 #include <optional>
 #include <sstream>
 
-#include "firmware/app/slot_engine.hpp"
+#include "firmware/core/schedule.hpp"
 #include "sim/frames.hpp"
 
 namespace hc::hil {
@@ -17,7 +17,7 @@ namespace p = hc::proto;
 
 namespace {
 
-constexpr uint32_t kPerFrame = static_cast<uint32_t>(fw::kChannels) * fw::kRoundsPerFrame;  // 60
+constexpr uint32_t kPerFrame = fw::kConversionsPerFrame;  // 60
 
 int64_t json_int(const nlohmann::json& j, std::initializer_list<const char*> path,
                  const std::string& where) {
@@ -51,9 +51,7 @@ struct Slotting {
     else
       return false;
     *frame = static_cast<uint32_t>(start / fw::kSlotsPerFrame);
-    const uint64_t in_frame = start % fw::kSlotsPerFrame;
-    *index = static_cast<uint8_t>((in_frame / fw::kSlotsPerRound) * fw::kChannels +
-                                  in_frame % fw::kSlotsPerRound);
+    *index = fw::slot_conversion(static_cast<uint8_t>(start % fw::kSlotsPerFrame));
     return true;
   }
 };
@@ -135,21 +133,22 @@ AnalogSchedule analog_schedule(const std::string& set_name, const p::DeviceConfi
   s.conversions.reserve(static_cast<size_t>(s.frames) * kPerFrame);
   for (uint32_t n = 0; n < s.frames; ++n) {
     const uint32_t f = s.first_frame + n;
-    for (uint32_t i = 0; i < kPerFrame; ++i) {
+    for (uint8_t i = 0; i < kPerFrame; ++i) {
       const size_t r = static_cast<size_t>(f) * kPerFrame + i;
       const int64_t sample = lockin.at(r, l_sample);
-      if (lockin.at(r, l_frame) != f || lockin.at(r, l_channel) != i % fw::kChannels ||
+      const uint8_t channel = fw::conversion_channel(i);
+      if (lockin.at(r, l_frame) != f || lockin.at(r, l_channel) != channel ||
           adc.at(r, a_sample) != sample || sample < 0 || sample >= frame_samples)
         throw AnalogError(w + ": lockin.csv row " + std::to_string(r + 2) + " is frame " +
                           std::to_string(lockin.at(r, l_frame)) + " channel " +
                           std::to_string(lockin.at(r, l_channel)) + " sample " +
                           std::to_string(sample) + "; the firmware's schedule expects frame " +
-                          std::to_string(f) + " channel " + std::to_string(i % fw::kChannels) +
+                          std::to_string(f) + " channel " + std::to_string(channel) +
                           " at adc.csv's sample");
       AnalogConversion c;
       c.frame = f;
-      c.index = static_cast<uint8_t>(i);
-      c.channel = static_cast<uint8_t>(i % fw::kChannels);
+      c.index = i;
+      c.channel = channel;
       c.input = static_cast<uint8_t>(config.adc_input[c.channel] & 0x0Fu);
       c.sample = static_cast<uint32_t>(sample);
       c.v_q27 = static_cast<int32_t>(lockin.at(r, l_v));

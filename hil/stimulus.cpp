@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <set>
 
+#include "firmware/core/schedule.hpp"
+
 namespace hc::hil {
 
 namespace p = hc::proto;
@@ -54,7 +56,7 @@ Stimulus load_stimulus(const std::string& dir) {
                  c_code = adc.col("code");
     const size_t g_frame = s.golden.col("frame"), g_heading = s.golden.col("heading_turns");
     const size_t g_locked[2] = {sim::frames_col(0, "locked"), sim::frames_col(1, "locked")};
-    const size_t per_frame = static_cast<size_t>(fw::kChannels) * 10;  // the firmware schedule
+    const size_t per_frame = fw::kConversionsPerFrame;
     const size_t frames = s.golden.rows();
     if (adc.rows() != frames * per_frame)
       throw StimulusError(dir + ": adc.csv has " + std::to_string(adc.rows()) +
@@ -75,16 +77,16 @@ Stimulus load_stimulus(const std::string& dir) {
       b.h.lock_bits = static_cast<uint8_t>((s.golden.at(f, g_locked[0]) ? 1 : 0) |
                                            (s.golden.at(f, g_locked[1]) ? 2 : 0));
       b.h.count = static_cast<uint8_t>(per_frame);
-      for (size_t i = 0; i < per_frame; ++i) {
+      for (uint8_t i = 0; i < per_frame; ++i) {
         const size_t r = f * per_frame + i;
-        if (adc.at(r, c_frame) != static_cast<int64_t>(f) ||
-            adc.at(r, c_channel) != static_cast<int64_t>(i % fw::kChannels))
+        const uint8_t channel = fw::conversion_channel(i);
+        if (adc.at(r, c_frame) != static_cast<int64_t>(f) || adc.at(r, c_channel) != channel)
           throw StimulusError(dir + ": adc.csv row " + std::to_string(r + 2) + " is frame " +
                               std::to_string(adc.at(r, c_frame)) + " channel " +
                               std::to_string(adc.at(r, c_channel)) +
                               "; the firmware's schedule "
                               "expects frame " +
-                              std::to_string(f) + " channel " + std::to_string(i % fw::kChannels));
+                              std::to_string(f) + " channel " + std::to_string(channel));
         b.codes[i] = static_cast<uint16_t>(adc.at(r, c_code));  // 0..1023: VectorSet::load
       }
     }

@@ -47,32 +47,13 @@ constexpr uint8_t kU2x0 = 1u << 1;
 // ADC registers (data space) and bits.
 constexpr uint16_t kAdcl = 0x78, kAdch = 0x79, kAdcsrb = 0x7B, kAdmux = 0x7C;
 constexpr uint8_t kMux5 = 1u << 3, kAdlar = 1u << 5;
-constexpr uint8_t kAdcChannels = 16;
+constexpr uint8_t kAdcChannels = mega::kAdcInputs;
 constexpr uint8_t kSimavrAdcChannels = 8;  // simavr 1.6: adc_values[8], ADC_IRQ_ADC0..7 only
 constexpr size_t kRxHold = 256;            // host bytes read ahead of the UART FIFO
 constexpr size_t kTxCap = 1u << 20;        // board bytes waiting for a slow client
-constexpr uint8_t kMegaPins = 70;
-constexpr uint8_t kPorts = 11;  // A..L without I
 // Data-space address of PINx for port index 0..10 (A..L, no I; datasheet register summary).
-constexpr uint16_t kPinAddr[kPorts] = {0x20, 0x23,  0x26,  0x29,  0x2C, 0x2F,
-                                       0x32, 0x100, 0x103, 0x106, 0x109};
-constexpr char kPortLetter[kPorts] = {'A', 'B', 'C', 'D', 'E', 'F', 'G', 'H', 'J', 'K', 'L'};
-// Arduino Mega 2560 digital pin -> port index << 3 | bit (the board's schematic; the same table
-// as firmware/avr/slot_timer.cpp's kPinMap).
-constexpr uint8_t kMegaPinMap[kMegaPins] = {
-    4 << 3 | 0,  4 << 3 | 1,  4 << 3 | 4,  4 << 3 | 5,  6 << 3 | 5,  4 << 3 | 3,   // 0..5
-    7 << 3 | 3,  7 << 3 | 4,  7 << 3 | 5,  7 << 3 | 6,  1 << 3 | 4,  1 << 3 | 5,   // 6..11
-    1 << 3 | 6,  1 << 3 | 7,  8 << 3 | 1,  8 << 3 | 0,  7 << 3 | 1,  7 << 3 | 0,   // 12..17
-    3 << 3 | 3,  3 << 3 | 2,  3 << 3 | 1,  3 << 3 | 0,  0 << 3 | 0,  0 << 3 | 1,   // 18..23
-    0 << 3 | 2,  0 << 3 | 3,  0 << 3 | 4,  0 << 3 | 5,  0 << 3 | 6,  0 << 3 | 7,   // 24..29
-    2 << 3 | 7,  2 << 3 | 6,  2 << 3 | 5,  2 << 3 | 4,  2 << 3 | 3,  2 << 3 | 2,   // 30..35
-    2 << 3 | 1,  2 << 3 | 0,  3 << 3 | 7,  6 << 3 | 2,  6 << 3 | 1,  6 << 3 | 0,   // 36..41
-    10 << 3 | 7, 10 << 3 | 6, 10 << 3 | 5, 10 << 3 | 4, 10 << 3 | 3, 10 << 3 | 2,  // 42..47
-    10 << 3 | 1, 10 << 3 | 0, 1 << 3 | 3,  1 << 3 | 2,  1 << 3 | 1,  1 << 3 | 0,   // 48..53
-    5 << 3 | 0,  5 << 3 | 1,  5 << 3 | 2,  5 << 3 | 3,  5 << 3 | 4,  5 << 3 | 5,   // 54..59 A0..
-    5 << 3 | 6,  5 << 3 | 7,  9 << 3 | 0,  9 << 3 | 1,  9 << 3 | 2,  9 << 3 | 3,   // 60..65 A8..
-    9 << 3 | 4,  9 << 3 | 5,  9 << 3 | 6,  9 << 3 | 7};                            // 66..69
-
+constexpr uint16_t kPinAddr[mega::kPorts] = {0x20, 0x23,  0x26,  0x29,  0x2C, 0x2F,
+                                             0x32, 0x100, 0x103, 0x106, 0x109};
 std::atomic<int> g_log_level{LOG_ERROR};
 
 void simavr_logger(avr_t*, const int level, const char* format, va_list ap) {
@@ -109,9 +90,9 @@ const char* state_name(int s) {
 }
 
 void check_drive_pin(uint8_t pin) {
-  if (pin >= kMegaPins)
+  if (pin >= mega::kPins)
     throw VBoardError("pin " + std::to_string(pin) + " out of range (the Mega has pins 0..69)");
-  if (pin < 2)
+  if (pin < mega::kUartPins)
     throw VBoardError("pin " + std::to_string(pin) +
                       " is UART0 (the link): digital inputs can be driven on pins 2..69");
 }
@@ -268,9 +249,9 @@ AdcEvent adc_event_at_time(double seconds, uint8_t channel, uint32_t millivolts,
 }
 
 MegaPin mega_pin(uint8_t pin) {
-  if (pin >= kMegaPins)
+  if (pin >= mega::kPins)
     throw VBoardError("pin " + std::to_string(pin) + " out of range (the Mega has pins 0..69)");
-  return MegaPin{kPortLetter[kMegaPinMap[pin] >> 3], static_cast<uint8_t>(kMegaPinMap[pin] & 7u)};
+  return MegaPin{mega::kPortLetter[mega::pin_port(pin)], mega::pin_bit(pin)};
 }
 
 std::string default_bootloader_hex() {
@@ -314,7 +295,7 @@ struct VBoard::Sim {
   std::vector<Ev> schedule;  // sorted by cycle; [next, end) still to apply
   size_t next = 0;
   uint32_t cur_mv[kAdcChannels] = {};  // every input's millivolts now (for the trace)
-  avr_irq_t* pin_irq[kMegaPins] = {};
+  avr_irq_t* pin_irq[mega::kPins] = {};
   // The armed trigger: its events wait here (cycles relative) until the register write.
   bool trigger_armed = false;
   ScheduleTrigger trigger{};
@@ -352,7 +333,7 @@ struct VBoard::Sim {
   static Ev ev(const AdcEvent& e) { return Ev{e.cycle, false, e.channel, e.millivolts}; }
   static Ev ev(const PinEvent& e) { return Ev{e.cycle, true, e.pin, e.high ? 1u : 0u}; }
   void snapshot_pins() {
-    for (uint8_t p = 0; p < kPorts; ++p) owner->pin_regs_[p].store(avr->data[kPinAddr[p]]);
+    for (uint8_t p = 0; p < mega::kPorts; ++p) owner->pin_regs_[p].store(avr->data[kPinAddr[p]]);
   }
 
   // Trigger: hook the register's writes once (iomem irq, unfiltered so a repeated value is seen).
@@ -641,7 +622,7 @@ VBoard::VBoard(VBoardConfig config) : config_(std::move(config)), sim_(std::make
   for (uint8_t c = 0; c < kSimavrAdcChannels; ++c)
     s.adc[c] = avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + c);
   if (!s.uart_in || !s.adc[0]) fail("libsimavr: the atmega2560 core lacks UART0 or ADC irqs");
-  for (uint8_t pin = 2; pin < kMegaPins; ++pin) {
+  for (uint8_t pin = mega::kUartPins; pin < mega::kPins; ++pin) {
     const MegaPin mp = mega_pin(pin);
     s.pin_irq[pin] = avr_io_getirq(avr, static_cast<uint32_t>(AVR_IOCTL_IOPORT_GETIRQ(mp.port)),
                                    IOPORT_IRQ_PIN0 + mp.bit);
@@ -753,10 +734,8 @@ void VBoard::schedule_pins(const std::vector<PinEvent>& events) {
 }
 
 bool VBoard::pin_level(uint8_t pin) const {
-  const MegaPin mp = mega_pin(pin);
-  const size_t port = static_cast<size_t>(
-      std::find(std::begin(kPortLetter), std::end(kPortLetter), mp.port) - std::begin(kPortLetter));
-  return (pin_regs_[port].load() >> mp.bit) & 1u;
+  mega_pin(pin);  // range check
+  return (pin_regs_[mega::pin_port(pin)].load() >> mega::pin_bit(pin)) & 1u;
 }
 
 void VBoard::schedule_at_trigger(const ScheduleTrigger& trigger, const std::vector<AdcEvent>& adc,

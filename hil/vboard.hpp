@@ -53,6 +53,8 @@
 #include <thread>
 #include <vector>
 
+#include "firmware/core/mega_pins.hpp"
+
 namespace hc::hil {
 
 class VBoardError : public std::runtime_error {
@@ -274,7 +276,8 @@ class VBoard {
   std::atomic<int64_t> hold_offset_{-1};
   std::atomic<bool> held_{false};
   std::atomic<uint64_t> holds_{0};
-  std::atomic<uint8_t> pin_regs_[11] = {};  // raw PINA..PINL (no I) at the last chunk boundary
+  std::atomic<uint8_t> pin_regs_[mega::kPorts] =
+      {};  // raw PINA..PINL (no I) at the last chunk boundary
   std::mutex trace_mu_;
   std::vector<AdcRead> trace_;
 };

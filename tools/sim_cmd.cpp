@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "firmware/core/protocol.hpp"
+#include "firmware/core/schedule.hpp"
 #include "hil/board_link.hpp"
 #include "hil/session.hpp"
 #include "hil/vboard.hpp"
@@ -230,8 +231,8 @@ std::vector<int64_t> board_frame(BoardLink& b, int64_t k, const std::vector<Chai
                              " conversions; a SAMPLES block holds " +
                              std::to_string(proto::kMaxBlockCodes));
   m.h.count = static_cast<uint8_t>(conv.size());
-  for (size_t i = 0; i < conv.size(); ++i) {
-    if (conv[i].channel != static_cast<int>(i % fw::kChannels))
+  for (uint8_t i = 0; i < conv.size(); ++i) {
+    if (conv[i].channel != fw::conversion_channel(i))
       throw std::runtime_error("frame " + std::to_string(k) + ": conversion " + std::to_string(i) +
                                " is channel " + std::to_string(conv[i].channel) +
                                "; the firmware's schedule expects channel i mod 6 (the sensor "

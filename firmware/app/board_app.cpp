@@ -330,7 +330,7 @@ void BoardApp::on_samples() {
     FrameInputs in;
     in.acc.reset();
     for (uint8_t i = 0; i < kConversionsPerFrame; ++i) {
-      in.acc.add(static_cast<uint8_t>(i % kChannels), proto::unpack_code(packed, i));
+      in.acc.add(conversion_channel(i), proto::unpack_code(packed, i));
     }
     in.lock_bits = h.lock_bits;
     in.heading_turns = h.heading_turns;

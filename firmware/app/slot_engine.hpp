@@ -2,11 +2,8 @@
 // that feeds HIL real-time mode. Pure C++ (gnu++11, no C++ library): the AVR drivers call it from
 // the Timer1 and ADC interrupts, host tests call it directly.
 //
-// Schedule (dsp/adc.hpp's AdcSchedule default): a slot every 125 us (Timer1 compare at 8 kHz,
-// 2000 CPU cycles); a round is 8 slots, channels {0, 1, 2, 3, 4, 5, idle, idle} (channel =
-// 3 * carrier + photodiode); 10 rounds make one 10 ms frame: 80 slots, 60 conversions, 10 per
-// channel. Conversion index within a frame (the order of a SAMPLES block's codes) =
-// 6 * round + position.
+// The schedule itself (slots, rounds, which channel each conversion reads) is
+// firmware/core/schedule.hpp's.
 //
 // Concurrency: one producer and one consumer per queue, each index a single byte written by one
 // side only (atomic on the AVR); data is written before the index that publishes it, with a
@@ -18,25 +15,14 @@
 #include <stdint.h>
 
 #include "firmware/core/frame_pipeline.hpp"
+#include "firmware/core/schedule.hpp"
 
 #define hc_fw_barrier() __asm__ __volatile__("" ::: "memory")
 
 namespace hc {
 namespace fw {
 
-static const uint8_t kSlotsPerRound = 8;
-static const uint8_t kRoundsPerFrame = 10;
-static const uint8_t kSlotsPerFrame = kSlotsPerRound * kRoundsPerFrame;   // 80
-static const uint8_t kConversionsPerFrame = kChannels * kRoundsPerFrame;  // 60
-static const uint8_t kSlotIdle = 0xFF;
-static const uint16_t kSlotCycles = 2000;  // 125 us at 16 MHz
 static const uint8_t kBlockFifoDepth = 8;  // blocks (frames) of HIL real-time input: 80 ms
-
-// Channel converted in slot s (0..79) of a frame, or kSlotIdle.
-inline uint8_t slot_channel(uint8_t slot) {
-  const uint8_t p = static_cast<uint8_t>(slot % kSlotsPerRound);
-  return p < kChannels ? p : kSlotIdle;
-}
 
 // One frame of HIL input (a SAMPLES message): the 60 codes in conversion order, the lock flags
 // (bit k = carrier k locked), the heading (Q0.32 turns) the frame is to be processed with, the
@@ -52,7 +38,7 @@ struct SampleBlock {
 // A block's conversions into an accumulator, in schedule order (lockstep mode and tests).
 inline void accumulate_block(const SampleBlock& b, FrameAccumulator& acc) {
   for (uint8_t i = 0; i < kConversionsPerFrame; ++i) {
-    acc.add(static_cast<uint8_t>(i % kChannels), b.code[i]);
+    acc.add(conversion_channel(i), b.code[i]);
   }
 }
 

@@ -4,6 +4,7 @@
 #include <avr/io.h>
 
 #include "firmware/avr/cycle_counter.hpp"
+#include "firmware/core/mega_pins.hpp"
 
 namespace hc {
 namespace fw {
@@ -22,23 +23,7 @@ volatile uint8_t* g_lock_reg[kCarriers] = {0, 0};
 uint8_t g_lock_mask[kCarriers] = {0, 0};
 uint8_t g_lock_level[kCarriers] = {0, 0};
 
-// Arduino Mega 2560 digital pin -> port (A=0 .. L=10, no I) << 3 | bit (the board's schematic;
-// A0..A15 are pins 54..69).
-const uint8_t kPinMap[70] = {
-    4 << 3 | 0,  4 << 3 | 1,  4 << 3 | 4,  4 << 3 | 5,  6 << 3 | 5,  4 << 3 | 3,   // 0..5
-    7 << 3 | 3,  7 << 3 | 4,  7 << 3 | 5,  7 << 3 | 6,  1 << 3 | 4,  1 << 3 | 5,   // 6..11
-    1 << 3 | 6,  1 << 3 | 7,  8 << 3 | 1,  8 << 3 | 0,  7 << 3 | 1,  7 << 3 | 0,   // 12..17
-    3 << 3 | 3,  3 << 3 | 2,  3 << 3 | 1,  3 << 3 | 0,  0 << 3 | 0,  0 << 3 | 1,   // 18..23
-    0 << 3 | 2,  0 << 3 | 3,  0 << 3 | 4,  0 << 3 | 5,  0 << 3 | 6,  0 << 3 | 7,   // 24..29
-    2 << 3 | 7,  2 << 3 | 6,  2 << 3 | 5,  2 << 3 | 4,  2 << 3 | 3,  2 << 3 | 2,   // 30..35
-    2 << 3 | 1,  2 << 3 | 0,  3 << 3 | 7,  6 << 3 | 2,  6 << 3 | 1,  6 << 3 | 0,   // 36..41
-    10 << 3 | 7, 10 << 3 | 6, 10 << 3 | 5, 10 << 3 | 4, 10 << 3 | 3, 10 << 3 | 2,  // 42..47
-    10 << 3 | 1, 10 << 3 | 0, 1 << 3 | 3,  1 << 3 | 2,  1 << 3 | 1,  1 << 3 | 0,   // 48..53
-    5 << 3 | 0,  5 << 3 | 1,  5 << 3 | 2,  5 << 3 | 3,  5 << 3 | 4,  5 << 3 | 5,   // 54..59 (A0..)
-    5 << 3 | 6,  5 << 3 | 7,  9 << 3 | 0,  9 << 3 | 1,  9 << 3 | 2,  9 << 3 | 3,   // 60..65 (A8..)
-    9 << 3 | 4,  9 << 3 | 5,  9 << 3 | 6,  9 << 3 | 7};                            // 66..69
-
-// PINx of port index 0..10 (DDRx is PINx + 1, PORTx is PINx + 2 on this part).
+// PINx of port index 0..10 (mega::kPinMap's; DDRx is PINx + 1, PORTx is PINx + 2 on this part).
 volatile uint8_t* pin_register(uint8_t port) {
   switch (port) {
     case 0:
@@ -69,12 +54,12 @@ volatile uint8_t* pin_register(uint8_t port) {
 void configure_lock_pins(const proto::DeviceConfig& cfg) {
   for (uint8_t k = 0; k < kCarriers; ++k) {
     const uint8_t pin = cfg.lock_pin[k];
-    if (pin == proto::kLockPinNone || pin >= sizeof kPinMap) {
+    if (pin == proto::kLockPinNone || pin >= mega::kPins) {
       g_lock_reg[k] = 0;
       continue;
     }
-    volatile uint8_t* reg = pin_register(static_cast<uint8_t>(kPinMap[pin] >> 3));
-    const uint8_t mask = static_cast<uint8_t>(1u << (kPinMap[pin] & 7u));
+    volatile uint8_t* reg = pin_register(mega::pin_port(pin));
+    const uint8_t mask = static_cast<uint8_t>(1u << mega::pin_bit(pin));
     reg[1] = static_cast<uint8_t>(reg[1] & ~mask);  // DDRx: input
     reg[2] = static_cast<uint8_t>(reg[2] & ~mask);  // PORTx: no pull-up
     g_lock_reg[k] = reg;

@@ -54,6 +54,7 @@
 #include "firmware/core/cobs.hpp"
 #include "firmware/core/crc16.hpp"
 #include "firmware/core/frame_pipeline.hpp"
+#include "firmware/core/mega_pins.hpp"
 
 // The frame-end work stays out of line so that Decoder::push's per-byte path is a few
 // instructions on the AVR (GCC and clang; other compilers just decide for themselves).
@@ -206,8 +207,8 @@ static const uint8_t kCheckBadAdcInput = 17;       // adc_input[first_bad] > 15
 static const uint8_t kCheckBadLockPin = 18;        // lock_pin[first_bad] not 2..69 or 0xFF
 static const uint8_t kCheckBadHeadingSource = 19;  // heading_source not kHeading*
 
-static const uint8_t kMegaAdcInputs = 16;  // ADC0..ADC15
-static const uint8_t kMegaMaxPin = 69;     // digital pins 0..69 (A0..A15 = 54..69)
+static const uint8_t kMegaAdcInputs = mega::kAdcInputs;  // ADC0..ADC15
+static const uint8_t kMegaMaxPin = mega::kPins - 1;      // digital pins 0..69
 static const uint8_t kLockPinNone = 0xFF;  // no lock-detect line: the carrier counts as locked
 
 // ---------------------------------------------------------------------------------------------
@@ -1224,7 +1225,7 @@ inline uint8_t check_device_config(const DeviceConfig& c, uint8_t* first_bad) {
   }
   for (uint8_t k = 0; k < fw::kCarriers; ++k) {
     const uint8_t pin = c.lock_pin[k];
-    if (pin != kLockPinNone && (pin < 2 || pin > kMegaMaxPin)) {  // 0, 1: UART0
+    if (pin != kLockPinNone && (pin < mega::kUartPins || pin > kMegaMaxPin)) {  // UART0
       *first_bad = k;
       return kCheckBadLockPin;
     }

@@ -1,6 +1,6 @@
-// The 125 us slot schedule (firmware/app/slot_engine.hpp): which channel each slot converts, how
-// a frame closes, HIL real-time codes popped from the block FIFO in schedule order, and FIFO
-// underruns and main-loop overruns flagged, never hidden.
+// The 125 us slot schedule (firmware/app/slot_engine.hpp; the slot table itself:
+// schedule_test.cpp): how a frame closes, HIL real-time codes popped from the block FIFO in
+// schedule order, and FIFO underruns and main-loop overruns flagged, never hidden.
 #include "firmware/app/slot_engine.hpp"
 
 #include <gtest/gtest.h>
@@ -18,14 +18,6 @@ void run_frame(fw::SlotEngine& e, fw::BlockFifo* fifo, uint32_t t0_us, uint8_t l
     const uint8_t ch = e.begin_slot(t0_us + 125u * s, lock, fifo);
     if (ch != fw::kSlotIdle && !fifo) e.add_conversion(ch, code(ch, s / fw::kSlotsPerRound));
   }
-}
-
-TEST(SlotEngineTest, RoundIsSixChannelsThenTwoIdleSlots) {
-  for (uint8_t s = 0; s < fw::kSlotsPerFrame; ++s) {
-    const uint8_t p = s % 8;
-    EXPECT_EQ(fw::slot_channel(s), p < 6 ? p : fw::kSlotIdle) << int(s);
-  }
-  EXPECT_EQ(fw::kConversionsPerFrame, 60);
 }
 
 TEST(SlotEngineTest, LiveFrameClosesAtTheNextSlotZeroWithTenCodesPerChannel) {
