@@ -14,6 +14,8 @@ packages=(
   gcc-avr avr-libc avrdude simavr libsimavr-dev libsimavrparts1 libelf-dev
   # the Mega's stk500v2 bootloader, so the virtual board can be flashed with avrdude
   arduino-core-avr
+  # the monitor's web page (cpp-httplib) and its browser test (headless Chromium, chromedriver)
+  libcpp-httplib-dev chromium chromium-driver
   # plots and the analog oracle
   gnuplot-nox ngspice
   # vector sets are checked to load with numpy alone

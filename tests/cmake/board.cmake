@@ -14,3 +14,23 @@ if(HC_BUILD_UNIT_TESTS AND TARGET hc_hil AND HC_FIRMWARE_ELF)
   gtest_discover_tests(board_config_hil_check TEST_PREFIX hil. PROPERTIES LABELS hil TIMEOUT 60
                        DISCOVERY_TIMEOUT 60)
 endif()
+
+# The monitor's page in headless Chromium through chromedriver, against the virtual board driven
+# by a set (label hil, ~7 s): frames arrive, >= 10 updates a second, the position moves, the
+# frame rate reads 100.0 Hz, a recording started and stopped from the page; the screenshot stays
+# in board_runs/monitor/monitor.png (tests/hil/monitor_browser_check.py).
+find_program(HC_CHROMIUM chromium)
+find_program(HC_CHROMEDRIVER chromedriver)
+find_program(HC_PYTHON3 python3)
+if(HC_BUILD_UNIT_TESTS AND TARGET hc_hil AND HC_FIRMWARE_ELF AND HC_CHROMIUM AND HC_CHROMEDRIVER
+   AND HC_PYTHON3)
+  add_test(NAME hil.monitor.page_in_chromium_shows_frames_at_100hz_moving_and_records
+           COMMAND ${HC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/hil/monitor_browser_check.py
+                   $<TARGET_FILE:hypercube> ${HC_FIRMWARE_ELF}
+                   ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table
+                   ${CMAKE_CURRENT_BINARY_DIR}/board_runs/monitor)
+  set_tests_properties(hil.monitor.page_in_chromium_shows_frames_at_100hz_moving_and_records
+                       PROPERTIES LABELS hil TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS monitor")
+elseif(HC_BUILD_UNIT_TESTS AND TARGET hc_hil)
+  message(STATUS "monitor browser test: needs chromium and chromium-driver (tools/setup.sh)")
+endif()
