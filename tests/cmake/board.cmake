@@ -7,12 +7,20 @@ if(HC_BUILD_UNIT_TESTS AND TARGET hc_hil AND HC_FIRMWARE_ELF)
   target_link_libraries(board_config_hil_check PRIVATE hc_hil GTest::gtest GTest::gtest_main
                                                        hc_warnings)
   target_include_directories(board_config_hil_check PRIVATE ${PROJECT_SOURCE_DIR})
-  target_compile_definitions(board_config_hil_check PRIVATE HC_FIRMWARE_ELF="${HC_FIRMWARE_ELF}")
+  set(HC_BOARD_LIVE_DIR ${CMAKE_CURRENT_BINARY_DIR}/board_runs/live)
+  target_compile_definitions(board_config_hil_check PRIVATE HC_FIRMWARE_ELF="${HC_FIRMWARE_ELF}"
+                                                            HC_BOARD_LIVE_DIR="${HC_BOARD_LIVE_DIR}")
+  # The calibration and the set that gen predicts with it (tests/hil/board_live_set.sh).
+  add_test(NAME hil.board.live_set_fixture
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/board_live_set.sh $<TARGET_FILE:hypercube>
+                   ${PROJECT_SOURCE_DIR} ${HC_BOARD_LIVE_DIR})
+  set_tests_properties(hil.board.live_set_fixture PROPERTIES LABELS hil TIMEOUT 60
+                       FIXTURES_SETUP hc_board_live PASS_REGULAR_EXPRESSION "PASS board live set")
   if(TARGET firmware)
     add_dependencies(board_config_hil_check firmware)
   endif()
   gtest_discover_tests(board_config_hil_check TEST_PREFIX hil. PROPERTIES LABELS hil TIMEOUT 60
-                       DISCOVERY_TIMEOUT 60)
+                       FIXTURES_REQUIRED hc_board_live DISCOVERY_TIMEOUT 60)
 endif()
 
 # The monitor's page in headless Chromium through chromedriver, against the virtual board driven

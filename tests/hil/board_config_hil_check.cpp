@@ -8,7 +8,11 @@
 #include <fstream>
 #include <thread>
 
+#include "hil/analog.hpp"
 #include "hil/board_config.hpp"
+#include "hil/open_transport.hpp"
+#include "hil/stimulus.hpp"
+#include "sim/vector_set.hpp"
 
 namespace hc::hil {
 namespace {
@@ -137,6 +141,69 @@ TEST(BoardConfigTest, EepromFileOfAnotherSizeIsRefusedNamingIt) {
     EXPECT_NE(std::string(e.what()).find("4096"), std::string::npos) << e.what();
   }
   fs::remove_all(dir);
+}
+
+// After `board push`, the board alone produces what `gen --set firmware.calibration=CAL.json`
+// predicts: the fixture (tests/hil/board_live_set.sh) fits CAL.json on vectors/sets/xy_table
+// and generates 1 s of the xy_table scenario with it. The calibration is pushed with boot mode
+// live; then a new virtual board starts from that EEPROM with the set's ADC codes on its pins
+// (the analog mode's schedule with the golden codes, armed on the Timer1 start of its boot), and
+// the host only listens: no byte is sent to the board. Every frame equals the set's.
+TEST(BoardConfigTest, AfterPushTheBoardAloneProducesTheFramesGenPredictsForTheCalibration) {
+  const std::string dir = HC_BOARD_LIVE_DIR;
+  const sim::CalibrationFile cal = sim::load_calibration_file(dir + "/cal.json");
+  const Stimulus st = load_stimulus(dir + "/set");
+  const fs::path ee = fs::path(dir) / "live_eeprom.bin";
+  fs::remove(ee);
+  proto::DeviceConfig pushed{};
+  {
+    BoardSession b(vboard(ee));
+    pushed = with_calibration(b.session().get_config().config, cal);  // as `board push` does
+    pushed.boot_mode = proto::kModeLive;
+    ASSERT_TRUE(store_config(b, pushed).ok());
+  }
+  const vec::VectorSet set(st.dir);
+  AnalogOptions ao;
+  ao.source = AnalogSource::GoldenCode;
+  const AnalogSchedule sched =
+      analog_schedule(st.dir, pushed, st.setup, set.load("lockin"), set.load("adc"),
+                      set.load("pll"), st.golden, set.manifest(), ao);
+  ASSERT_TRUE(sched.heading_fixed);
+  ASSERT_EQ(sched.heading_turns[0], pushed.heading_fixed_turns);
+
+  VBoardConfig vc;
+  vc.elf = HC_FIRMWARE_ELF;
+  vc.eeprom_file = ee.string();
+  VBoard board(vc);
+  board.schedule_at_trigger(kTimer1StartTrigger, sched.adc, sched.pins);  // before power-up
+  auto link = open_transport(board.pty_path());
+  Session listen(*link, "virtual board " + board.pty_path());
+  board.start();
+  size_t n = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (n < sched.frames && std::chrono::steady_clock::now() < deadline) {
+    const auto m = listen.receive(std::chrono::milliseconds(200));
+    proto::FrameMsg f{};
+    if (!m || m->type != proto::msg::kFrame ||
+        !proto::parse_frame(m->payload.data(), static_cast<uint16_t>(m->payload.size()), &f))
+      continue;
+    ASSERT_EQ(f.frame_index, n);
+    ASSERT_EQ(f.mode, proto::kModeLive);
+    for (int k = 0; k < fw::kCarriers; ++k) {
+      const proto::CarrierResult g = golden_carrier(st, n, k);
+      const proto::CarrierResult& c = f.carrier[k];
+      EXPECT_EQ(c.flags, g.flags) << "frame " << n << " carrier " << k;
+      EXPECT_EQ(c.s_phi_q29, g.s_phi_q29) << "frame " << n << " carrier " << k;
+      EXPECT_EQ(c.s_psi_q29, g.s_psi_q29) << "frame " << n << " carrier " << k;
+      EXPECT_EQ(c.x_um, g.x_um) << "frame " << n << " carrier " << k;
+      EXPECT_EQ(c.y_um, g.y_um) << "frame " << n << " carrier " << k;
+    }
+    ++n;
+  }
+  board.stop();
+  EXPECT_EQ(n, sched.frames);
+  EXPECT_EQ(board.stats().bytes_to_board, 0u) << "the host sent something";
+  EXPECT_NE(pushed.pipeline.cal[0].phi.a2, proto::default_device_config().pipeline.cal[0].phi.a2);
 }
 
 }  // namespace
