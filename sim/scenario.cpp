@@ -1,7 +1,5 @@
 #include "sim/scenario.hpp"
 
-#include <toml++/toml.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -13,6 +11,7 @@
 #include "dsp/prng.hpp"
 #include "sim/frames.hpp"
 #include "sim/input_file.hpp"
+#include "sim/toml_reader.hpp"
 
 namespace hc::sim {
 
@@ -184,523 +183,36 @@ std::string expand_led(const std::string& key, int i) {
   return "led." + std::to_string(i) + key.substr(5);  // "led.N" -> "led.<i>"
 }
 
-// Leaf keys with led.N expanded, plus the table names: the candidates for suggestions.
-const std::vector<std::string>& candidate_keys() {
-  static const std::vector<std::string> c = [] {
-    std::vector<std::string> v = scenario_keys();
-    for (const char* t : kTables) v.emplace_back(t);
-    return v;
-  }();
-  return c;
+// The key table handed to the shared reader (sim/toml_reader.hpp).
+const TomlSchema& schema() {
+  static const TomlSchema s{scenario_keys(),
+                            std::vector<std::string>(std::begin(kTables), std::end(kTables)),
+                            "docs/scenarios.md",
+                            "trajectory.radius_m=1.0",
+                            "led",
+                            static_cast<size_t>(kNumCarriers)};
+  return s;
 }
 
-size_t levenshtein(const std::string& a, const std::string& b) {
-  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0u : 1u);
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
+using Reader = TomlReader;
 
-std::string leaf_of(const std::string& k) {
-  const size_t d = k.rfind('.');
-  return d == std::string::npos ? k : k.substr(d + 1);
-}
-
-// The closest known key, or "" if none is close: edit distance over the whole dotted path, or
-// over the last segment (+1) so that a key put in the wrong table is still found.
-std::string closest_key(const std::string& key) {
-  std::string best;
-  size_t best_d = static_cast<size_t>(-1);
-  const std::string leaf = leaf_of(key);
-  for (const auto& c : candidate_keys()) {
-    size_t d = levenshtein(key, c);
-    const std::string cl = leaf_of(c);
-    if (cl.size() > 2) d = std::min(d, levenshtein(leaf, cl) + 1);
-    if (d < best_d) {
-      best_d = d;
-      best = c;
-    }
-  }
-  const size_t limit = std::max<size_t>(3, key.size() / 3);
-  return best_d <= limit ? best : std::string();
-}
-
-std::string unknown_key_message(const std::string& key, const std::string& where = "") {
-  std::string m = "unknown key '" + key + "'" + where;
-  const std::string s = closest_key(key);
-  if (!s.empty()) {
-    m += ": did you mean '" + s + "'?";
-  } else {
-    m += " (docs/scenarios.md lists every key)";
-  }
-  return m;
-}
-
-bool is_leaf_key(const std::string& k) {
-  static const std::set<std::string> s(scenario_keys().begin(), scenario_keys().end());
-  return s.count(k) != 0;
-}
-bool is_table_key(const std::string& k) {
-  for (const char* t : kTables)
-    if (k == t) return true;
-  return false;
-}
-
-std::string type_name(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::string:
-      return "a string";
-    case toml::node_type::integer:
-      return "an integer";
-    case toml::node_type::floating_point:
-      return "a number";
-    case toml::node_type::boolean:
-      return "a boolean";
-    case toml::node_type::array:
-      return "an array";
-    case toml::node_type::table:
-      return "a table";
-    case toml::node_type::date:
-      return "a date";
-    case toml::node_type::time:
-      return "a time";
-    case toml::node_type::date_time:
-      return "a date-time";
-    default:
-      return "nothing";
-  }
-}
-
-std::string pos_string(const std::string& origin, const toml::source_position& p) {
-  return origin + ":" + std::to_string(p.line) + ":" + std::to_string(p.column);
-}
-
-std::string fmt(double v) {
-  std::ostringstream o;
-  o.precision(10);
-  o << v;
-  return o.str();
-}
-
-std::string trim(const std::string& s) {
-  const size_t a = s.find_first_not_of(" \t\r\n");
-  if (a == std::string::npos) return "";
-  const size_t b = s.find_last_not_of(" \t\r\n");
-  return s.substr(a, b - a + 1);
-}
-
-std::vector<std::string> split_dots(const std::string& k) {
-  std::vector<std::string> out;
-  size_t a = 0;
-  while (true) {
-    const size_t d = k.find('.', a);
-    out.push_back(k.substr(a, d == std::string::npos ? std::string::npos : d - a));
-    if (d == std::string::npos) break;
-    a = d + 1;
-  }
-  return out;
-}
-
-// Inputs that reach undefined behaviour in toml++ 3.3, rejected as syntax errors before it sees
-// them (both found by tests/fuzz/scenario_fuzz.cpp): (1) its table-header parser asserts (debug
-// builds) or assumes (release builds) that the key starts with a bare-key character or a quote,
-// which "[ #", "[[[1]]]" or "[\n" break (fixed upstream after 3.3); (2) non-ASCII characters
-// outside strings and comments (invalid TOML anyway), see below; (3) "[}" and ",}". It follows
-// strings, comments and array brackets so that only a '[' at the start of a line outside any value
-// opens a table header.
-void check_table_headers(const std::string& text, const std::string& origin) {
-  const size_t n = text.size();
-  auto bare_or_quote = [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
-           c == '-' || c == '"' || c == '\'' || c == ']';
-  };
-  size_t i = 0, line = 1, line_start = 0;
-  int depth = 0;
-  bool at_start = true, in_header = false;
-  char prev = 0;  // the last significant character outside comments ('"' for a string)
-  while (i < n) {
-    const char c = text[i];
-    if (c == '\n') {
-      ++line;
-      line_start = ++i;
-      at_start = true;
-      in_header = false;
-      continue;
-    }
-    if (at_start && (c == ' ' || c == '\t')) {
-      ++i;
-      continue;
-    }
-    if (static_cast<unsigned char>(c) >= 0x80) {
-      // Outside strings and comments TOML is ASCII; toml++ 3.3's whitespace classifier reaches
-      // __builtin_unreachable for some non-ASCII code points (U+00A1.., U+FB26..), so stop here.
-      if (i == 0 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) {  // a UTF-8 byte-order mark
-        i = 3;
-        continue;
-      }
-      throw ScenarioError(origin + ":" + std::to_string(line) + ":" +
-                          std::to_string(i - line_start + 1) +
-                          ": TOML syntax error: a non-ASCII character outside a string or "
-                          "comment (byte " +
-                          std::to_string(static_cast<unsigned char>(c)) + ")");
-    }
-    const bool was_start = at_start;
-    at_start = false;
-    if (c == '#') {
-      while (i < n && text[i] != '\n') ++i;
-      continue;
-    }
-    // (3) toml++ 3.3's array parser asserts/assumes that no '}' follows '[' or ','.
-    if (c == '}' && (prev == ',' || (prev == '[' && depth > 0))) {
-      throw ScenarioError(origin + ":" + std::to_string(line) + ":" +
-                          std::to_string(i - line_start + 1) +
-                          ": TOML syntax error: expected a value or ']', saw '}'");
-    }
-    if (c != ' ' && c != '\t' && c != '\r') prev = c == '\'' ? '"' : c;
-    if (c == '"' || c == '\'') {
-      const bool basic = c == '"';
-      if (text.compare(i, 3, std::string(3, c)) == 0) {  // multi-line string
-        i += 3;
-        while (i < n && text.compare(i, 3, std::string(3, c)) != 0) {
-          if (basic && text[i] == '\\') ++i;
-          if (i < n && text[i] == '\n') {
-            ++line;
-            line_start = i + 1;
-          }
-          ++i;
-        }
-        i += 3;
-        continue;
-      }
-      ++i;
-      while (i < n && text[i] != c && text[i] != '\n') {
-        if (basic && text[i] == '\\') ++i;
-        ++i;
-      }
-      if (i < n && text[i] == c) ++i;
-      continue;
-    }
-    if (c == '[' && was_start && depth == 0) {
-      size_t j = i + 1;
-      while (j < n && (text[j] == ' ' || text[j] == '\t')) ++j;
-      bool array_of_tables = false;
-      if (j == i + 1 && j < n && text[j] == '[') {
-        array_of_tables = true;
-        ++j;
-        while (j < n && (text[j] == ' ' || text[j] == '\t')) ++j;
-      }
-      // "[ [" (brackets not contiguous): toml++ reports it properly.
-      const bool spaced_brackets = !array_of_tables && j > i + 1 && j < n && text[j] == '[';
-      if (j < n && !spaced_brackets && !bare_or_quote(text[j])) {
-        const unsigned char bad = static_cast<unsigned char>(text[j]);
-        std::string saw = bad >= 0x20 && bad < 0x7F ? std::string("'") + text[j] + "'"
-                                                    : "byte " + std::to_string(bad);
-        throw ScenarioError(origin + ":" + std::to_string(line) + ":" +
-                            std::to_string(j - line_start + 1) +
-                            ": TOML syntax error: expected a table name after '[', saw " + saw);
-      }
-      in_header = true;  // to the end of the line: its brackets are not arrays
-      ++i;
-      continue;
-    }
-    if (c == '[' && !in_header) ++depth;
-    if (c == ']' && depth > 0 && !in_header) --depth;
-    ++i;
-  }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Overrides: "key.path=value" applied to the parsed table before it is read.
-
-void apply_override(toml::table& root, const std::string& text,
-                    std::map<std::string, std::string>& where) {
-  const std::string ctx = "--set '" + text + "'";
-  const size_t eq = text.find('=');
-  if (eq == std::string::npos) {
-    throw ScenarioError(ctx + ": expected key.path=value (e.g. trajectory.radius_m=1.0)");
-  }
-  const std::string key = trim(text.substr(0, eq));
-  const std::string val = trim(text.substr(eq + 1));
-  if (!is_leaf_key(key)) throw ScenarioError(ctx + ": " + unknown_key_message(key));
-  if (val.empty()) throw ScenarioError(ctx + ": no value after '=' for " + key);
-
-  // The value as a TOML value; text that is not one (raster, a path) is taken as a string.
-  toml::table vt;
-  bool ok = false;
-  if (val.find_first_of("\r\n") == std::string::npos) {
-    try {
-      check_table_headers("v = " + val, "--set");
-      vt = toml::parse(std::string_view("v = " + val), std::string_view("--set"));
-      ok = vt.size() == 1 && vt.contains("v");
-    } catch (const toml::parse_error&) {
-      ok = false;
-    } catch (const ScenarioError&) {
-      ok = false;
-    }
-  }
-  if (!ok) {
-    vt = toml::table{};
-    vt.insert_or_assign("v", val);
-  }
-  toml::node& value = *vt.get("v");
-
-  const std::vector<std::string> parts = split_dots(key);
-  toml::table* t = &root;
-  for (size_t i = 0; i + 1 < parts.size(); ++i) {
-    const std::string& seg = parts[i];
-    if (i == 0 && seg == "led") {
-      toml::node* n = root.get("led");
-      if (n == nullptr) {
-        root.insert("led", toml::array{});
-        n = root.get("led");
-      }
-      toml::array* arr = n->as_array();
-      if (arr == nullptr || !arr->is_array_of_tables()) {
-        if (arr == nullptr || !arr->empty()) {
-          throw ScenarioError(ctx + ": 'led' in the file is not a list of [[led]] tables");
-        }
-      }
-      const size_t idx = static_cast<size_t>(std::stoul(parts[1]));  // "0" or "1" (known key)
-      if (idx > arr->size()) {
-        throw ScenarioError(ctx + ": the scenario has " + std::to_string(arr->size()) +
-                            " [[led]] table(s); --set can change those or add the next one (led." +
-                            std::to_string(arr->size()) + ")");
-      }
-      if (idx == arr->size()) arr->push_back(toml::table{});
-      t = (*arr)[idx].as_table();
-      ++i;  // the index segment
-      continue;
-    }
-    toml::node* n = t->get(seg);
-    if (n == nullptr) {
-      t->insert(seg, toml::table{});
-      n = t->get(seg);
-    }
-    if (!n->is_table()) {
-      throw ScenarioError(ctx + ": '" + seg + "' in the file is " + type_name(*n) +
-                          ", not a table");
-    }
-    t = n->as_table();
-  }
-  t->insert_or_assign(parts.back(), value);
-  where[key] = ctx;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Reading: every value through one place, which checks its type and knows where it came from.
-
-class Reader {
- public:
-  Reader(const std::string& origin, const toml::table& root,
-         const std::map<std::string, std::string>& overridden)
-      : origin_(origin), root_(root), over_(overridden) {}
-
-  // Every key in the document must be known; reports all unknown keys at once, by line.
-  void check_keys() {
-    std::vector<std::pair<toml::source_position, std::string>> bad;
-    walk(root_, "", bad);
-    if (bad.empty()) return;
-    std::stable_sort(bad.begin(), bad.end(), [](const auto& a, const auto& b) {
-      return a.first.line != b.first.line ? a.first.line < b.first.line
-                                          : a.first.column < b.first.column;
-    });
-    std::string m;
-    for (const auto& [p, key] : bad) {
-      if (!m.empty()) m += "\n";
-      m += pos_string(origin_, p) + ": " +
-           unknown_key_message(key, " at line " + std::to_string(p.line));
-    }
-    throw ScenarioError(m);
-  }
-
-  const toml::node* find(const std::string& key) const {
-    const std::vector<std::string> parts = split_dots(key);
-    const toml::node* n = &root_;
-    for (size_t i = 0; i < parts.size(); ++i) {
-      if (n->is_array()) {
-        const toml::array& a = *n->as_array();
-        const std::string& seg = parts[i];
-        if (seg.empty() || seg.size() > 3 ||
-            seg.find_first_not_of("0123456789") != std::string::npos) {
-          return nullptr;
-        }
-        const size_t idx = static_cast<size_t>(std::stoul(seg));
-        if (idx >= a.size()) return nullptr;
-        n = a.get(idx);
-        continue;
-      }
-      const toml::table* t = n->as_table();
-      if (t == nullptr) return nullptr;
-      n = t->get(parts[i]);
-      if (n == nullptr) return nullptr;
-    }
-    return n;
-  }
-  bool has(const std::string& key) const { return find(key) != nullptr; }
-
-  // "file:line:column" of a key's value, or the --set that gave it.
-  std::string where(const std::string& key) const {
-    auto it = over_.find(key);
-    if (it != over_.end()) return it->second;
-    const toml::node* n = find(key);
-    if (n == nullptr || !n->source().begin) return origin_;
-    return pos_string(origin_, n->source().begin);
-  }
-
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw ScenarioError(where(key) + ": " + what);
-  }
-  // The same for a value inside an array ("led.0.position_m[1]"), located by its node.
-  [[noreturn]] void fail_at(const std::string& key, const toml::node& n,
-                            const std::string& what) const {
-    const std::string base = key.substr(0, key.find('['));
-    if (over_.count(base) == 0 && n.source().begin) {
-      throw ScenarioError(pos_string(origin_, n.source().begin) + ": " + what);
-    }
-    fail(base, what);
-  }
-
-  [[noreturn]] void type_error(const std::string& key, const std::string& expected,
-                               const toml::node& n) const {
-    fail_at(key, n, "expected " + expected + " for " + key + ", got " + type_name(n));
-  }
-
-  double number_of(const std::string& key, const toml::node& n) const {
-    if (!n.is_number()) type_error(key, "a number", n);
-    const double v = n.value<double>().value_or(0.0);
-    if (!std::isfinite(v)) {
-      fail_at(key, n, "expected a finite number for " + key + ", got " + fmt(v));
-    }
-    return v;
-  }
-
-  double number(const std::string& key, double def) const {
-    const toml::node* n = find(key);
-    return n == nullptr ? def : number_of(key, *n);
-  }
-  int64_t integer(const std::string& key, int64_t def) const {
-    const toml::node* n = find(key);
-    if (n == nullptr) return def;
-    if (!n->is_integer()) type_error(key, "an integer", *n);
-    return n->value<int64_t>().value_or(0);
-  }
-  bool boolean(const std::string& key, bool def) const {
-    const toml::node* n = find(key);
-    if (n == nullptr) return def;
-    if (!n->is_boolean()) type_error(key, "a boolean (true or false)", *n);
-    return n->value<bool>().value_or(def);
-  }
-  std::string string(const std::string& key, const std::string& def) const {
-    const toml::node* n = find(key);
-    if (n == nullptr) return def;
-    if (!n->is_string()) type_error(key, "a string", *n);
-    return n->value<std::string>().value_or(def);
-  }
-  Eigen::Vector3d vec3(const std::string& key, const Eigen::Vector3d& def) const {
-    const toml::node* n = find(key);
-    if (n == nullptr) return def;
-    const toml::array* a = n->as_array();
-    if (a == nullptr || a->size() != 3) {
-      type_error(key, "an array of three numbers [x, y, z]",
+Eigen::Vector3d vec3(const Reader& r, const std::string& key, const Eigen::Vector3d& def) {
+  const toml::node* n = r.find(key);
+  if (n == nullptr) return def;
+  const toml::array* a = n->as_array();
+  if (a == nullptr || a->size() != 3) {
+    r.type_error(key, "an array of three numbers [x, y, z]",
                  *n);  // (an array of another length is reported as "an array")
-    }
-    Eigen::Vector3d v;
-    for (size_t i = 0; i < 3; ++i) {
-      v[static_cast<Eigen::Index>(i)] = number_of(key + "[" + std::to_string(i) + "]", *a->get(i));
-    }
-    return v;
   }
-  std::vector<double> numbers(const std::string& key) const {
-    const toml::node* n = find(key);
-    std::vector<double> out;
-    if (n == nullptr) return out;
-    const toml::array* a = n->as_array();
-    if (a == nullptr) type_error(key, "an array of numbers", *n);
-    for (size_t i = 0; i < a->size(); ++i) {
-      out.push_back(number_of(key + "[" + std::to_string(i) + "]", *a->get(i)));
-    }
-    return out;
+  Eigen::Vector3d v;
+  for (size_t i = 0; i < 3; ++i) {
+    v[static_cast<Eigen::Index>(i)] = r.number_of(key + "[" + std::to_string(i) + "]", *a->get(i));
   }
-  std::string choice(const std::string& key, const std::string& def,
-                     const std::vector<std::string>& allowed) const {
-    const std::string v = string(key, def);
-    if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "\"" : ", \"") + a + "\"";
-      fail(key, key + " must be one of " + list + ", got \"" + v + "\"");
-    }
-    return v;
-  }
-
-  const std::string& origin() const { return origin_; }
-
- private:
-  void walk(const toml::table& t, const std::string& prefix,
-            std::vector<std::pair<toml::source_position, std::string>>& bad) const {
-    for (auto&& [k, v] : t) {
-      const std::string path = prefix + std::string(k.str());
-      toml::source_position p = k.source().begin;
-      if (!p) p = v.source().begin;
-      if (path == "led") {
-        if (const toml::array* a = v.as_array(); a != nullptr && a->is_array_of_tables()) {
-          // Tables beyond the second are reported as "more than two [[led]]" when read.
-          for (size_t i = 0; i < a->size() && i < static_cast<size_t>(kNumCarriers); ++i) {
-            walk(*a->get(i)->as_table(), "led." + std::to_string(i) + ".", bad);
-          }
-        }
-        continue;  // a 'led' that is not [[led]] tables is a type error when read
-      }
-      if (is_leaf_key(path)) continue;
-      if (v.is_table() && is_table_key(path)) {
-        walk(*v.as_table(), path + ".", bad);
-        continue;
-      }
-      if (v.is_table() && !v.as_table()->empty()) {
-        walk(*v.as_table(), path + ".", bad);  // an unknown table: report its keys
-        continue;
-      }
-      if (is_table_key(path)) continue;  // a known table given as a value: a type error later
-      bad.emplace_back(p, path);
-    }
-  }
-
-  std::string origin_;
-  const toml::table& root_;
-  const std::map<std::string, std::string>& over_;
-};
-
-// A known table given as something else ("sensor = 3"), or [[led]] written as [led].
-void check_table_types(const Reader& r, const toml::table& root) {
-  for (const char* t : kTables) {
-    const toml::node* n = r.find(t);
-    if (n == nullptr) continue;
-    if (std::string(t) == "led") {
-      const toml::array* a = n->as_array();
-      if (a == nullptr || !a->is_array_of_tables()) {
-        r.fail("led", "expected [[led]] tables (an array of tables) for led, got " + type_name(*n) +
-                          ": write each LED as a [[led]] table");
-      }
-      continue;
-    }
-    if (!n->is_table()) r.type_error(t, "a table [" + std::string(t) + "]", *n);
-  }
-  (void)root;
+  return v;
 }
 
 // ---------------------------------------------------------------------------------------------
 // Value checks.
-
-void require(const Reader& r, const std::string& key, bool ok, const std::string& rule,
-             double got) {
-  if (!ok) r.fail(key, key + " must be " + rule + ", got " + fmt(got));
-}
 
 int32_t to_q15(double frac) {
   return static_cast<int32_t>(std::lround(frac * kQ15One));
@@ -708,14 +220,13 @@ int32_t to_q15(double frac) {
 
 void read_sensor(const Reader& r, SensorParams& s) {
   const double area = r.number("sensor.area_mm2", s.photodiode.area_m2 * 1e6);
-  require(r, "sensor.area_mm2", area > 0 && area <= 1e4, "> 0 and <= 10000 (mm^2)", area);
+  r.require("sensor.area_mm2", area > 0 && area <= 1e4, "> 0 and <= 10000 (mm^2)", area);
   s.photodiode.area_m2 = area * 1e-6;
   const double resp = r.number("sensor.responsivity_a_w", s.photodiode.responsivity_a_w);
-  require(r, "sensor.responsivity_a_w", resp > 0 && resp <= 10, "> 0 and <= 10 (A/W)", resp);
+  r.require("sensor.responsivity_a_w", resp > 0 && resp <= 10, "> 0 and <= 10 (A/W)", resp);
   s.photodiode.responsivity_a_w = resp;
   const double dark = r.number("sensor.dark_current_na", s.dark_current_a * 1e9);
-  require(r, "sensor.dark_current_na", dark >= 0 && dark <= 100000, ">= 0 and <= 100000 (nA)",
-          dark);
+  r.require("sensor.dark_current_na", dark >= 0 && dark <= 100000, ">= 0 and <= 100000 (nA)", dark);
   s.dark_current_a = dark * 1e-9;
 
   const std::string kind = r.choice("sensor.sensitivity", "cosine", {"cosine", "table", "fig3"});
@@ -745,22 +256,25 @@ void read_sensor(const Reader& r, SensorParams& s) {
     const std::string k = "sensor.table[" + std::to_string(i) + "]";
     const toml::array* row = a->get(i)->as_array();
     if (row == nullptr || row->size() != 2) {
-      r.fail_at(
-          k, *a->get(i),
-          "expected a [deg, rel] pair for " + k + ", got " +
-              (row == nullptr ? type_name(*a->get(i)) : std::to_string(row->size()) + " values"));
+      r.fail_at(k, *a->get(i),
+                "expected a [deg, rel] pair for " + k + ", got " +
+                    (row == nullptr ? toml_type_name(*a->get(i))
+                                    : std::to_string(row->size()) + " values"));
     }
     const double deg = r.number_of(k + "[0]", *row->get(0));
     const double rel = r.number_of(k + "[1]", *row->get(1));
-    if (i == 0 && deg != 0.0) r.fail_at(k, *a->get(i), k + " must start at 0 deg, got " + fmt(deg));
+    if (i == 0 && deg != 0.0)
+      r.fail_at(k, *a->get(i), k + " must start at 0 deg, got " + format_number(deg));
     if (i > 0 && !(deg > s.table.back().first)) {
-      r.fail_at(
-          k, *a->get(i),
-          k + ": angles must increase, got " + fmt(deg) + " after " + fmt(s.table.back().first));
+      r.fail_at(k, *a->get(i),
+                k + ": angles must increase, got " + format_number(deg) + " after " +
+                    format_number(s.table.back().first));
     }
-    if (deg > 180) r.fail_at(k, *a->get(i), k + ": angle must be <= 180 deg, got " + fmt(deg));
+    if (deg > 180)
+      r.fail_at(k, *a->get(i), k + ": angle must be <= 180 deg, got " + format_number(deg));
     if (rel < 0 || rel > 1) {
-      r.fail_at(k, *a->get(i), k + ": relative response must be in [0, 1], got " + fmt(rel));
+      r.fail_at(k, *a->get(i),
+                k + ": relative response must be in [0, 1], got " + format_number(rel));
     }
     s.table.emplace_back(deg, rel);
   }
@@ -779,29 +293,30 @@ void read_led(const Reader& r, int i, LedParams& led) {
     r.fail("led", "[[led]] number " + std::to_string(i + 1) + " has no position_m = [x, y, z] (m)");
   }
   const double f = r.number(p + "frequency_hz", led.frequency_hz);
-  if (!(f > 0)) r.fail(p + "frequency_hz", p + "frequency_hz must be > 0 Hz, got " + fmt(f));
+  if (!(f > 0))
+    r.fail(p + "frequency_hz", p + "frequency_hz must be > 0 Hz, got " + format_number(f));
   if (f >= kFs / 2.0) {
-    r.fail(p + "frequency_hz", p + "frequency_hz " + fmt(f) +
+    r.fail(p + "frequency_hz", p + "frequency_hz " + format_number(f) +
                                    " Hz is at or above the simulation's Nyquist frequency (" +
-                                   fmt(kFs / 2.0) + " Hz)");
+                                   format_number(kFs / 2.0) + " Hz)");
   }
   led.frequency_hz = f;
   const double ppm = r.number(p + "offset_ppm", 0.0);
-  require(r, p + "offset_ppm", std::fabs(ppm) <= 100000, "within +-100000 (ppm)", ppm);
+  r.require(p + "offset_ppm", std::fabs(ppm) <= 100000, "within +-100000 (ppm)", ppm);
   led.offset_ppm = ppm;
   const double actual = f * (1.0 + ppm * 1e-6);
   if (actual >= kFs / 2.0) {
-    r.fail(p + "offset_ppm", "the actual carrier of led." + std::to_string(i) + ", " + fmt(actual) +
-                                 " Hz, is at or above Nyquist (200000 Hz)");
+    r.fail(p + "offset_ppm", "the actual carrier of led." + std::to_string(i) + ", " +
+                                 format_number(actual) + " Hz, is at or above Nyquist (200000 Hz)");
   }
-  led.position = r.vec3(p + "position_m", led.position);
-  led.axis = r.vec3(p + "axis", led.axis);
+  led.position = vec3(r, p + "position_m", led.position);
+  led.axis = vec3(r, p + "axis", led.axis);
   if (!(led.axis.norm() > 1e-12)) r.fail(p + "axis", p + "axis must not be [0, 0, 0]");
   const double mw = r.number(p + "intensity_mw_sr", 60.0);
-  require(r, p + "intensity_mw_sr", mw >= 0 && mw <= 1e6, ">= 0 and <= 1e6 (mW/sr)", mw);
+  r.require(p + "intensity_mw_sr", mw >= 0 && mw <= 1e6, ">= 0 and <= 1e6 (mW/sr)", mw);
   led.intensity_w_sr = mw * 1e-3;
   const double ha = r.number(p + "half_angle_deg", led.half_angle_deg);
-  require(r, p + "half_angle_deg", ha > 0 && ha < 90, "> 0 and < 90 (deg)", ha);
+  r.require(p + "half_angle_deg", ha > 0 && ha < 90, "> 0 and < 90 (deg)", ha);
   led.half_angle_deg = ha;
   led.lit = r.boolean(p + "lit", true);
 }
@@ -816,12 +331,12 @@ void read_ambient(const Reader& r, AmbientParams& a) {
   a.preset = preset;
   if (r.has("ambient.dc_ua")) {
     const double v = r.number("ambient.dc_ua", 0);
-    require(r, "ambient.dc_ua", v >= 0 && v <= 500, ">= 0 and <= 500 (uA)", v);
+    r.require("ambient.dc_ua", v >= 0 && v <= 500, ">= 0 and <= 500 (uA)", v);
     a.dc_a = v * 1e-6;
   }
   if (r.has("ambient.flicker_depth")) {
     const double v = r.number("ambient.flicker_depth", 0);
-    require(r, "ambient.flicker_depth", v >= 0 && v <= 1, "in [0, 1] (fraction of the DC)", v);
+    r.require("ambient.flicker_depth", v >= 0 && v <= 1, "in [0, 1] (fraction of the DC)", v);
     a.flicker.depth_q15 = to_q15(v);
   }
   if (r.has("ambient.flicker_harmonics")) {
@@ -832,41 +347,40 @@ void read_ambient(const Reader& r, AmbientParams& a) {
     }
     a.flicker.harmonics_q15.clear();
     for (double v : h) {
-      require(r, "ambient.flicker_harmonics", v >= -1 && v <= 1, "values in [-1, 1]", v);
+      r.require("ambient.flicker_harmonics", v >= -1 && v <= 1, "values in [-1, 1]", v);
       a.flicker.harmonics_q15.push_back(to_q15(v));
     }
   }
   if (r.has("ambient.mains_hz")) {
     const double v = r.number("ambient.mains_hz", 0);
-    require(r, "ambient.mains_hz", v > 0 && v <= 1000, "> 0 and <= 1000 (Hz)", v);
+    r.require("ambient.mains_hz", v > 0 && v <= 1000, "> 0 and <= 1000 (Hz)", v);
     a.flicker.mains_mhz = static_cast<uint64_t>(std::llround(v * 1000.0));
   }
   if (r.has("ambient.ballast_hz")) {
     const double v = r.number("ambient.ballast_hz", 0);
-    require(r, "ambient.ballast_hz", v > 0 && v < kFs / 2.0, "> 0 and below Nyquist (200000 Hz)",
-            v);
+    r.require("ambient.ballast_hz", v > 0 && v < kFs / 2.0, "> 0 and below Nyquist (200000 Hz)", v);
     a.ballast.freq_mhz = static_cast<uint64_t>(std::llround(v * 1000.0));
   }
   if (r.has("ambient.ballast_depth")) {
     const double v = r.number("ambient.ballast_depth", 0);
-    require(r, "ambient.ballast_depth", v >= 0 && v <= 1, "in [0, 1] (fraction of the DC)", v);
+    r.require("ambient.ballast_depth", v >= 0 && v <= 1, "in [0, 1] (fraction of the DC)", v);
     a.ballast.depth_q15 = to_q15(v);
   }
   if (r.has("ambient.pwm_hz")) {
     const double v = r.number("ambient.pwm_hz", 0);
-    require(r, "ambient.pwm_hz", v > 0 && v < kFs / 2.0, "> 0 and below Nyquist (200000 Hz)", v);
+    r.require("ambient.pwm_hz", v > 0 && v < kFs / 2.0, "> 0 and below Nyquist (200000 Hz)", v);
     a.pwm.freq_mhz = static_cast<uint64_t>(std::llround(v * 1000.0));
   }
   if (r.has("ambient.pwm_duty")) {
     const double v = r.number("ambient.pwm_duty", 0);
-    require(r, "ambient.pwm_duty", v > 0 && v <= 1, "> 0 and <= 1", v);
+    r.require("ambient.pwm_duty", v > 0 && v <= 1, "> 0 and <= 1", v);
     const double thr = std::round(v * 4294967296.0);
     a.pwm.duty_threshold =
         thr >= 4294967295.0 ? 0xFFFFFFFFu : static_cast<uint32_t>(std::max(1.0, thr));
   }
   if (r.has("ambient.pwm_depth")) {
     const double v = r.number("ambient.pwm_depth", 0);
-    require(r, "ambient.pwm_depth", v >= 0 && v <= 1, "in [0, 1] (fraction of the DC)", v);
+    r.require("ambient.pwm_depth", v >= 0 && v <= 1, "in [0, 1] (fraction of the DC)", v);
     a.pwm.depth_q15 = to_q15(v);
   }
 }
@@ -884,11 +398,11 @@ void read_trajectory(const Reader& r, TrajectoryParams& t, const std::string& or
     r.fail("trajectory.center_m",
            "trajectory.center_m does not apply to kind = \"waypoints\" (the CSV gives positions)");
   }
-  t.center = r.vec3("trajectory.center_m", t.center);
-  t.boresight = r.vec3("trajectory.boresight", t.boresight);
+  t.center = vec3(r, "trajectory.center_m", t.center);
+  t.boresight = vec3(r, "trajectory.boresight", t.boresight);
   t.heading_deg = r.number("trajectory.heading_deg", t.heading_deg);
-  require(r, "trajectory.heading_deg", std::fabs(t.heading_deg) <= 360, "within +-360 (deg)",
-          t.heading_deg);
+  r.require("trajectory.heading_deg", std::fabs(t.heading_deg) <= 360, "within +-360 (deg)",
+            t.heading_deg);
   if (!(t.boresight.norm() > 1e-12)) {
     r.fail("trajectory.boresight", "trajectory.boresight must not be [0, 0, 0]");
   }
@@ -897,31 +411,30 @@ void read_trajectory(const Reader& r, TrajectoryParams& t, const std::string& or
   } else if (kind == "raster") {
     t.kind = TrajectoryKind::Raster;
     t.width_x_m = r.number("trajectory.width_x_m", t.width_x_m);
-    require(r, "trajectory.width_x_m", t.width_x_m >= 0 && t.width_x_m <= 1000,
-            ">= 0 and <= 1000 (m)", t.width_x_m);
+    r.require("trajectory.width_x_m", t.width_x_m >= 0 && t.width_x_m <= 1000,
+              ">= 0 and <= 1000 (m)", t.width_x_m);
     t.width_y_m = r.number("trajectory.width_y_m", t.width_y_m);
-    require(r, "trajectory.width_y_m", t.width_y_m >= 0 && t.width_y_m <= 1000,
-            ">= 0 and <= 1000 (m)", t.width_y_m);
+    r.require("trajectory.width_y_m", t.width_y_m >= 0 && t.width_y_m <= 1000,
+              ">= 0 and <= 1000 (m)", t.width_y_m);
     const int64_t rows = r.integer("trajectory.rows", t.rows);
-    require(r, "trajectory.rows", rows >= 1 && rows <= 10000, ">= 1 and <= 10000",
-            static_cast<double>(rows));
+    r.require("trajectory.rows", rows >= 1 && rows <= 10000, ">= 1 and <= 10000",
+              static_cast<double>(rows));
     t.rows = static_cast<int>(rows);
     t.speed_m_s = r.number("trajectory.speed_m_s", t.speed_m_s);
-    require(r, "trajectory.speed_m_s", t.speed_m_s > 0 && t.speed_m_s <= 100,
-            "> 0 and <= 100 (m/s)", t.speed_m_s);
+    r.require("trajectory.speed_m_s", t.speed_m_s > 0 && t.speed_m_s <= 100, "> 0 and <= 100 (m/s)",
+              t.speed_m_s);
   } else if (kind == "circle") {
     t.kind = TrajectoryKind::Circle;
     t.radius_m = r.number("trajectory.radius_m", t.radius_m);
-    require(r, "trajectory.radius_m", t.radius_m >= 0 && t.radius_m <= 1000, ">= 0 and <= 1000 (m)",
-            t.radius_m);
+    r.require("trajectory.radius_m", t.radius_m >= 0 && t.radius_m <= 1000, ">= 0 and <= 1000 (m)",
+              t.radius_m);
     t.period_s = r.number("trajectory.period_s", t.period_s);
-    require(r, "trajectory.period_s", t.period_s > 0, "> 0 (s)", t.period_s);
+    r.require("trajectory.period_s", t.period_s > 0, "> 0 (s)", t.period_s);
     t.heading_amp_deg = r.number("trajectory.heading_amp_deg", t.heading_amp_deg);
-    require(r, "trajectory.heading_amp_deg", t.heading_amp_deg >= 0 && t.heading_amp_deg <= 360,
-            ">= 0 and <= 360 (deg)", t.heading_amp_deg);
+    r.require("trajectory.heading_amp_deg", t.heading_amp_deg >= 0 && t.heading_amp_deg <= 360,
+              ">= 0 and <= 360 (deg)", t.heading_amp_deg);
     t.heading_period_s = r.number("trajectory.heading_period_s", t.heading_period_s);
-    require(r, "trajectory.heading_period_s", t.heading_period_s > 0, "> 0 (s)",
-            t.heading_period_s);
+    r.require("trajectory.heading_period_s", t.heading_period_s > 0, "> 0 (s)", t.heading_period_s);
   } else {
     t.kind = TrajectoryKind::Waypoints;
     if (!r.has("trajectory.waypoints_csv")) {
@@ -953,17 +466,17 @@ void read_trajectory(const Reader& r, TrajectoryParams& t, const std::string& or
 
 void read_vibration(const Reader& r, VibrationParams& v) {
   v.roll_amp_deg = r.number("vibration.roll_amp_deg", v.roll_amp_deg);
-  require(r, "vibration.roll_amp_deg", v.roll_amp_deg >= 0 && v.roll_amp_deg <= 45,
-          ">= 0 and <= 45 (deg)", v.roll_amp_deg);
+  r.require("vibration.roll_amp_deg", v.roll_amp_deg >= 0 && v.roll_amp_deg <= 45,
+            ">= 0 and <= 45 (deg)", v.roll_amp_deg);
   v.pitch_amp_deg = r.number("vibration.pitch_amp_deg", v.pitch_amp_deg);
-  require(r, "vibration.pitch_amp_deg", v.pitch_amp_deg >= 0 && v.pitch_amp_deg <= 45,
-          ">= 0 and <= 45 (deg)", v.pitch_amp_deg);
+  r.require("vibration.pitch_amp_deg", v.pitch_amp_deg >= 0 && v.pitch_amp_deg <= 45,
+            ">= 0 and <= 45 (deg)", v.pitch_amp_deg);
   v.freq_hz = r.number("vibration.freq_hz", v.freq_hz);
-  require(r, "vibration.freq_hz", v.freq_hz > 0 && v.freq_hz <= 500, "> 0 and <= 500 (Hz)",
-          v.freq_hz);
+  r.require("vibration.freq_hz", v.freq_hz > 0 && v.freq_hz <= 500, "> 0 and <= 500 (Hz)",
+            v.freq_hz);
   v.jitter_deg = r.number("vibration.jitter_deg", v.jitter_deg);
-  require(r, "vibration.jitter_deg", v.jitter_deg >= 0 && v.jitter_deg <= 10,
-          ">= 0 and <= 10 (deg)", v.jitter_deg);
+  r.require("vibration.jitter_deg", v.jitter_deg >= 0 && v.jitter_deg <= 10, ">= 0 and <= 10 (deg)",
+            v.jitter_deg);
 }
 
 // The chain's physical parameters; their ranges are the blocks' own (checked when the chain is
@@ -1007,7 +520,7 @@ void read_firmware(const Reader& r, FirmwareParams& f, const std::string& origin
                    uint8_t schedule_count) {
   if (r.has("firmware.z_m")) {
     f.z_m = r.number("firmware.z_m", 0);
-    require(r, "firmware.z_m", f.z_m > 0 && f.z_m < 2000, "> 0 and < 2000 (m)", f.z_m);
+    r.require("firmware.z_m", f.z_m > 0 && f.z_m < 2000, "> 0 and < 2000 (m)", f.z_m);
   }
   f.calibration = r.string("firmware.calibration", f.calibration);
   if (f.calibration.empty()) {
@@ -1021,34 +534,34 @@ void read_firmware(const Reader& r, FirmwareParams& f, const std::string& origin
   }
   f.geometric_half_angle_deg =
       r.number("firmware.geometric_half_angle_deg", f.geometric_half_angle_deg);
-  require(r, "firmware.geometric_half_angle_deg",
-          f.geometric_half_angle_deg >= 0.5 && f.geometric_half_angle_deg <= 54,
-          ">= 0.5 and <= 54 (deg)", f.geometric_half_angle_deg);
+  r.require("firmware.geometric_half_angle_deg",
+            f.geometric_half_angle_deg >= 0.5 && f.geometric_half_angle_deg <= 54,
+            ">= 0.5 and <= 54 (deg)", f.geometric_half_angle_deg);
   const int64_t ms = r.integer("firmware.min_sum", f.min_sum);
-  require(r, "firmware.min_sum", ms >= 0 && ms <= 65535, "0 .. 65535", static_cast<double>(ms));
+  r.require("firmware.min_sum", ms >= 0 && ms <= 65535, "0 .. 65535", static_cast<double>(ms));
   f.min_sum = static_cast<uint16_t>(ms);
   const int64_t sat = r.integer("firmware.sat_code", f.sat_code);
-  require(r, "firmware.sat_code", sat >= 1 && sat <= 1023, "1 .. 1023", static_cast<double>(sat));
+  r.require("firmware.sat_code", sat >= 1 && sat <= 1023, "1 .. 1023", static_cast<double>(sat));
   f.sat_code = static_cast<uint16_t>(sat);
   const int64_t ec = r.integer("firmware.expected_count", schedule_count);
-  require(r, "firmware.expected_count", ec >= 0 && ec <= 64, "0 .. 64", static_cast<double>(ec));
+  r.require("firmware.expected_count", ec >= 0 && ec <= 64, "0 .. 64", static_cast<double>(ec));
   f.expected_count = static_cast<uint8_t>(ec);
 }
 
 void read_accuracy(const Reader& r, AccuracyParams& a) {
   if (r.has("accuracy.budget_p95_mm")) {
     a.budget_p95_mm = r.number("accuracy.budget_p95_mm", 0);
-    require(r, "accuracy.budget_p95_mm", a.budget_p95_mm > 0 && a.budget_p95_mm < 1e6, "> 0 (mm)",
-            a.budget_p95_mm);
+    r.require("accuracy.budget_p95_mm", a.budget_p95_mm > 0 && a.budget_p95_mm < 1e6, "> 0 (mm)",
+              a.budget_p95_mm);
   }
   const int64_t c = r.integer("accuracy.carrier", a.carrier);
-  require(r, "accuracy.carrier", c == 0 || c == 1, "0 or 1", static_cast<double>(c));
+  r.require("accuracy.carrier", c == 0 || c == 1, "0 or 1", static_cast<double>(c));
   a.carrier = static_cast<int>(c);
   for (auto [key, v] : {std::pair{"accuracy.paper_sigma_x_mm", &a.paper_sigma_x_mm},
                         std::pair{"accuracy.paper_sigma_y_mm", &a.paper_sigma_y_mm}}) {
     if (!r.has(key)) continue;
     *v = r.number(key, 0);
-    require(r, key, *v > 0, "> 0 (mm)", *v);
+    r.require(key, *v > 0, "> 0 (mm)", *v);
   }
 }
 
@@ -1187,18 +700,20 @@ void check_carrier_spacing(const Reader& r, const Scenario& s) {
     const int j = 1 - k;
     const double fk = s.world.led[k].frequency_hz, fj = s.world.led[j].frequency_hz;
     const std::string key = "led." + std::to_string(std::max(j, k)) + ".frequency_hz";
-    const std::string pair = "carriers " + fmt(s.world.led[0].frequency_hz) + " and " +
-                             fmt(s.world.led[1].frequency_hz) + " Hz";
+    const std::string pair = "carriers " + format_number(s.world.led[0].frequency_hz) + " and " +
+                             format_number(s.world.led[1].frequency_hz) + " Hz";
     const double spacing = min_carrier_spacing_hz(c, fk);
-    const std::string need = "; at this chain (band-pass Q " + fmt(c.bandpass.q) +
-                             ", lock-in low-pass " + fmt(c.lockin.lpf_hz) +
-                             " Hz) a second carrier must be at least " + fmt(std::ceil(spacing)) +
-                             " Hz from " + fmt(fk) + " Hz (docs/scenarios.md, \"Carrier spacing\")";
+    const std::string need = "; at this chain (band-pass Q " + format_number(c.bandpass.q) +
+                             ", lock-in low-pass " + format_number(c.lockin.lpf_hz) +
+                             " Hz) a second carrier must be at least " +
+                             format_number(std::ceil(spacing)) + " Hz from " + format_number(fk) +
+                             " Hz (docs/scenarios.md, \"Carrier spacing\")";
     const double hold_in = fk * c.pll.tuning_range;
     if (std::fabs(fj - fk) <= hold_in) {
       r.fail(key, pair + ": led." + std::to_string(j) + " lies inside carrier " +
-                      std::to_string(k) + "'s PLL hold-in range (" + fmt(fk) + " +- " +
-                      fmt(hold_in) + " Hz), so that PLL can lock to the wrong LED" + need);
+                      std::to_string(k) + "'s PLL hold-in range (" + format_number(fk) + " +- " +
+                      format_number(hold_in) + " Hz), so that PLL can lock to the wrong LED" +
+                      need);
     }
     const Crosstalk x = carrier_crosstalk(c, fk, fj);
     if (x.level > kMaxCarrierCrosstalk) {
@@ -1206,11 +721,12 @@ void check_carrier_spacing(const Reader& r, const Scenario& s) {
           x.led_harmonic == 1 && x.ref_harmonic == 1
               ? "led." + std::to_string(j) + "'s carrier"
               : "harmonic " + std::to_string(x.led_harmonic) + " of led." + std::to_string(j) +
-                    " (" + fmt(x.led_harmonic * fj) + " Hz) against reference harmonic " +
-                    std::to_string(x.ref_harmonic) + " (" + fmt(x.ref_harmonic * fk) + " Hz)";
+                    " (" + format_number(x.led_harmonic * fj) + " Hz) against reference harmonic " +
+                    std::to_string(x.ref_harmonic) + " (" + format_number(x.ref_harmonic * fk) +
+                    " Hz)";
       r.fail(key, pair + " cannot be separated: carrier " + std::to_string(k) +
-                      "'s lock-in passes " + what + " as a beat of " + fmt(x.beat_hz) + " Hz at " +
-                      db(x.level) + ", above the " + db(kMaxCarrierCrosstalk) +
+                      "'s lock-in passes " + what + " as a beat of " + format_number(x.beat_hz) +
+                      " Hz at " + db(x.level) + ", above the " + db(kMaxCarrierCrosstalk) +
                       " (one ADC code of full scale) the demodulator needs" + need);
     }
   }
@@ -1223,21 +739,7 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
   Scenario s;
   s.source_toml = toml_text;
 
-  check_table_headers(toml_text, origin);
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, origin);
-  } catch (const toml::parse_error& e) {
-    throw ScenarioError(pos_string(origin, e.source().begin) +
-                        ": TOML syntax error: " + std::string(e.description()));
-  }
-
-  std::map<std::string, std::string> overridden;
-  for (const auto& o : overrides) apply_override(root, o, overridden);
-
-  Reader r(origin, root, overridden);
-  r.check_keys();
-  check_table_types(r, root);
+  const Reader r(schema(), toml_text, origin, overrides);
 
   // [scenario]
   std::string stem = std::filesystem::path(origin).stem().string();
@@ -1250,10 +752,10 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
   }
   s.description = r.string("scenario.description", "");
   s.duration_s = r.number("scenario.duration_s", s.duration_s);
-  require(r, "scenario.duration_s", s.duration_s > 0 && s.duration_s <= 600, "> 0 and <= 600 (s)",
-          s.duration_s);
+  r.require("scenario.duration_s", s.duration_s > 0 && s.duration_s <= 600, "> 0 and <= 600 (s)",
+            s.duration_s);
   const int64_t seed = r.integer("scenario.seed", 1);
-  require(r, "scenario.seed", seed >= 0, ">= 0", static_cast<double>(seed));
+  r.require("scenario.seed", seed >= 0, ">= 0", static_cast<double>(seed));
   s.seed = static_cast<uint64_t>(seed);
 
   read_sensor(r, s.world.sensor);
@@ -1276,7 +778,7 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
     s.world.led[1].lit = false;
   } else if (s.world.led[0].frequency_hz == s.world.led[1].frequency_hz) {
     r.fail("led.1.frequency_hz", "led.0 and led.1 have the same nominal frequency (" +
-                                     fmt(s.world.led[0].frequency_hz) +
+                                     format_number(s.world.led[0].frequency_hz) +
                                      " Hz): each carrier needs its own");
   }
 

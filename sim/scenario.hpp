@@ -6,11 +6,11 @@
 
 #include <cstdint>
 #include <limits>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "dsp/chain.hpp"
+#include "sim/scenario_error.hpp"
 #include "sim/world.hpp"
 
 namespace hc::sim {
@@ -48,12 +48,7 @@ struct Scenario {
   std::string source_toml;  // the file's text, as read (recorded in the manifest)
 };
 
-// A scenario error: the message names the file, line and column where known, the key, what was
-// expected, and (for an unknown key) the closest known key.
-class ScenarioError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+// Errors are ScenarioError (sim/scenario_error.hpp).
 
 // Parses TOML text (`origin` names it in messages), applies `overrides` ("key.path=value", as
 // given to --set; values parsed as TOML values), then validates. Throws ScenarioError.

@@ -55,6 +55,9 @@ foreach(src IN LISTS HC_UNIT_TESTS)
   if(name STREQUAL "adc_test")
     target_link_libraries(${name} PRIVATE PkgConfig::FFTW3)  # its SINAD measurement
   endif()
+  if(name STREQUAL "toml_reader_test")
+    target_link_libraries(${name} PRIVATE tomlplusplus::tomlplusplus)  # sim-internal header
+  endif()
   if(TARGET hc_hil)
     target_link_libraries(${name} PRIVATE hc_hil)
   endif()
