@@ -310,6 +310,7 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
       continue;
     }
     got[f.frame_index] = {f, m->host_time_s};
+    if (options.on_frame) options.on_frame(f, m->host_time_s);
     if (hold)
       advance(f.frame_index + 1);
     else if (!sched.heading_fixed && f.frame_index + 1 < n_frames)
@@ -569,9 +570,9 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
   r.complete = true;
 }
 
-SetResult run_analog(VBoard& board, Session& session, const Stimulus& st, const HarnessOptions& o) {
+SetResult run_analog(VBoard& board, Session& session, const Stimulus& st, const HarnessOptions& o,
+                     AnalogOptions ao) {
   SetResult r;
-  AnalogOptions ao;
   ao.frames = static_cast<uint32_t>(std::min<size_t>(o.max_frames, UINT32_MAX));
   ao.should_stop = o.should_stop;
   run_analog(

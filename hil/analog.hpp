@@ -60,6 +60,9 @@ struct AnalogOptions {
   // every frame gets the set's heading however slow the host is. Off: best effort (the host
   // answers FRAME n with frame n+1's heading and the emulation runs on).
   bool hold_for_heading = true;
+  // Each FRAME of the injected part as it arrives (live frame index, host receive time): what
+  // `hypercube record --drive` writes to its recording.
+  std::function<void(const proto::FrameMsg&, double)> on_frame;
 };
 
 // One scheduled conversion: set frame `frame` (live frame frame - first_frame), conversion
@@ -122,8 +125,9 @@ void run_analog(VBoard& board, Session& session, const Stimulus& stimulus, SetRe
 // whole set), o.progress and o.should_stop; then the harness's evaluate() for timing, accuracy
 // and the link, keeping the analog comparison (frames against the host core on the traced
 // codes, the codes against simavr's transfer) as the bit-exact check; o.on_record per record.
+// `base` supplies the options HarnessOptions has no word for (on_frame, first_frame).
 SetResult run_analog(VBoard& board, Session& session, const Stimulus& stimulus,
-                     const HarnessOptions& o);
+                     const HarnessOptions& o, AnalogOptions base = {});
 
 }  // namespace hc::hil
 

@@ -3,10 +3,15 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cinttypes>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+
+#include "sim/text_fields.hpp"
 
 namespace hc::hil {
 
@@ -127,6 +132,83 @@ void RecordingWriter::finish(RecordingEnd end, const std::string& reason) {
   ::fsync(fd_);
   ::close(fd_);
   fd_ = -1;
+}
+
+RecordingRead parse_recording(const std::string& text, const std::string& origin) {
+  const auto& cols = recording_columns();
+  RecordingRead r;
+  std::string header;
+  for (const auto& c : cols) header += (header.empty() ? "" : ",") + c;
+  size_t a = 0, line = 0;
+  bool have_header = false;
+  auto col = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(cols.begin(), cols.end(), name) - cols.begin());
+  };
+  const size_t c_t = col("t_s"), c_idx = col("frame_index"), c_head = col("heading_turns");
+  while (a < text.size()) {
+    size_t b = text.find('\n', a);
+    if (b == std::string::npos) b = text.size();
+    std::string l = text.substr(a, b - a);
+    a = b + 1;
+    ++line;
+    if (!l.empty() && l.back() == '\r') l.pop_back();
+    const std::string at = origin + ":" + std::to_string(line);
+    if (!have_header) {
+      if (l != header)
+        throw RecordingError(at + ": not a recording of `hypercube record` (its header is " +
+                             cols[0] + "," + cols[1] + ",..., docs/recording.md)");
+      have_header = true;
+      continue;
+    }
+    if (l.rfind("# end: ", 0) == 0) {
+      r.end = l.substr(7);
+      continue;
+    }
+    if (l.rfind("# ", 0) == 0) {
+      const size_t colon = l.find(": ");
+      if (colon != std::string::npos)
+        r.meta.emplace_back(l.substr(2, colon - 2), l.substr(colon + 2));
+      continue;
+    }
+    if (sim::trim_field(l).empty()) continue;
+    const std::vector<std::string> f = sim::split_fields(l);
+    if (f.size() != cols.size())
+      throw RecordingError(at + ": " + std::to_string(f.size()) + " fields, the header has " +
+                           std::to_string(cols.size()));
+    auto integer = [&](size_t c, int64_t lo, int64_t hi) {
+      int64_t v = 0;
+      const char* e = f[c].data() + f[c].size();
+      const auto res = std::from_chars(f[c].data(), e, v);
+      if (res.ec != std::errc() || res.ptr != e || v < lo || v > hi)
+        throw RecordingError(at + ": column '" + cols[c] + "': '" + f[c] +
+                             "' is not an integer in [" + std::to_string(lo) + ", " +
+                             std::to_string(hi) + "]");
+      return v;
+    };
+    sim::SensorFrame fr;
+    const auto t = sim::parse_decimal(f[c_t]);
+    if (!t || !std::isfinite(*t) || *t < 0 || *t > 1e9)
+      throw RecordingError(at + ": column 't_s': '" + f[c_t] + "' is not a time in seconds >= 0");
+    if (!r.frames.empty() && !(*t > r.frames.back().t_s))
+      throw RecordingError(at + ": t_s " + f[c_t] + " does not increase");
+    fr.t_s = *t;
+    fr.frame_index = static_cast<uint32_t>(integer(c_idx, 0, UINT32_MAX));
+    fr.heading_turns = static_cast<uint32_t>(integer(c_head, 0, UINT32_MAX));
+    for (size_t k = 0; k < 2; ++k) {
+      const std::string p = "c" + std::to_string(k) + "_";
+      fr.flags[k] = static_cast<uint8_t>(integer(col(p + "flags"), 0, 255));
+      fr.s_phi_q29[k] =
+          static_cast<int32_t>(integer(col(p + "s_phi_q29"), -fw::kRatioOne, fw::kRatioOne));
+      fr.s_psi_q29[k] =
+          static_cast<int32_t>(integer(col(p + "s_psi_q29"), -fw::kRatioOne, fw::kRatioOne));
+      fr.x_um[k] = static_cast<int32_t>(integer(col(p + "x_um"), INT32_MIN, INT32_MAX));
+      fr.y_um[k] = static_cast<int32_t>(integer(col(p + "y_um"), INT32_MIN, INT32_MAX));
+    }
+    r.frames.push_back(fr);
+  }
+  if (!have_header) throw RecordingError(origin + ": empty file, not a recording");
+  if (r.frames.empty()) throw RecordingError(origin + ": the recording holds no frame");
+  return r;
 }
 
 }  // namespace hc::hil

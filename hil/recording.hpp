@@ -16,6 +16,7 @@
 
 #include "firmware/core/protocol.hpp"
 #include "hil/session.hpp"
+#include "sim/mocap.hpp"
 
 namespace hc::hil {
 
@@ -78,6 +79,18 @@ class RecordingWriter {
 // The data line of a frame, without the newline (what write() appends): exposed for tests.
 std::string recording_line(const proto::FrameMsg& f, double host_t_s, uint64_t board_us,
                            const LinkCounters& link);
+
+// A recording read back: its frames as calibration and analysis use them (sim/mocap.hpp), the
+// "# key: value" metadata and the end line's text after "# end: " ("" when there is none: the
+// recorder was killed or crashed, and the frames are those written until then).
+struct RecordingRead {
+  std::vector<std::pair<std::string, std::string>> meta;
+  std::vector<sim::SensorFrame> frames;
+  std::string end;
+};
+// Throws RecordingError "origin:line: ..." for another header, a wrong field count, a field that
+// is not an integer of its column's range (t_s: a decimal >= 0, increasing), or no frame.
+RecordingRead parse_recording(const std::string& text, const std::string& origin);
 
 }  // namespace hc::hil
 

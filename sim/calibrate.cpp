@@ -30,18 +30,6 @@ std::string num(double v) {
   return b;
 }
 
-// Whole-field decimal number (from_chars: locale-independent); nullopt if not a number.
-std::optional<double> parse_number(const std::string& f) {
-  if (f.empty()) return std::nullopt;
-  const char* b = f.data();
-  const char* e = b + f.size();
-  if (*b == '+') ++b;  // from_chars does not take a leading '+'
-  double v = 0;
-  const auto r = std::from_chars(b, e, v);
-  if (r.ec != std::errc() || r.ptr != e) return std::nullopt;
-  return v;
-}
-
 std::array<double, 10> flat(const Eq1Coeffs& c) {
   return {c.phi.a1, c.phi.a2, c.phi.a3, c.phi.a4, c.phi.b,
           c.psi.a1, c.psi.a2, c.psi.a3, c.psi.a4, c.psi.b};
@@ -175,7 +163,7 @@ CalInput parse_recorded_csv(const std::string& text, const std::string& origin,
                              ": every row needs every column");
     }
     auto value = [&](size_t c) {
-      const auto v = parse_number(f[c]);
+      const auto v = parse_decimal(f[c]);
       const std::string at = where + ": column '" + header[c] + "': ";
       if (!v) throw CalibrationError(at + "'" + f[c] + "' is not a number");
       if (!std::isfinite(*v)) {
@@ -281,6 +269,8 @@ CalInput calibration_input_from_vector_set(const vec::VectorSet& set) {
     const size_t c_flags = frames.col("c" + std::to_string(k) + "_flags");
     const size_t c_sphi = frames.col("c" + std::to_string(k) + "_s_phi_q29");
     const size_t c_spsi = frames.col("c" + std::to_string(k) + "_s_psi_q29");
+    const size_t c_xs = frames.col("c" + std::to_string(k) + "_xs_um");
+    const size_t c_ys = frames.col("c" + std::to_string(k) + "_ys_um");
     CalData d;
     d.carrier = k;
     for (size_t r = 0; r < frames.rows(); ++r) {
@@ -305,6 +295,8 @@ CalInput calibration_input_from_vector_set(const vec::VectorSet& set) {
       p.x_m = std::cos(h) * dx + std::sin(h) * dy;
       p.y_m = -std::sin(h) * dx + std::cos(h) * dy;
       p.z_m = z_m;
+      p.use_x_m = static_cast<double>(frames.at(r, c_xs)) * 1e-6;  // the set's calibration
+      p.use_y_m = static_cast<double>(frames.at(r, c_ys)) * 1e-6;
       d.points.push_back(p);
     }
     in.carriers.push_back(std::move(d));
@@ -332,35 +324,35 @@ CalSplit holdout_split(size_t n, double fraction, size_t block_points) {
 
 ErrorStats error_stats(const Eq1Coeffs& c, const std::vector<CalPoint>& pts,
                        const std::vector<size_t>& idx) {
+  std::vector<double> exs(idx.size()), eys(idx.size());
+  for (size_t k = 0; k < idx.size(); ++k) point_error(c, pts[idx[k]], &exs[k], &eys[k]);
+  return error_stats_of(exs, eys);
+}
+
+ErrorStats error_stats_of(const std::vector<double>& exs, const std::vector<double>& eys) {
   ErrorStats s;
-  s.points = idx.size();
-  if (idx.empty()) {
+  s.points = exs.size();
+  if (exs.empty()) {
     s.mean_m = s.sigma_x_m = s.sigma_y_m = s.rms_m = s.max_m = s.bias_x_m = s.bias_y_m = kNaN;
     return s;
   }
   double se = 0, se2 = 0, sx = 0, sy = 0, mx = 0;
-  std::vector<double> exs, eys;
-  exs.reserve(idx.size());
-  eys.reserve(idx.size());
-  for (size_t i : idx) {
-    double ex = 0, ey = 0;
-    point_error(c, pts[i], &ex, &ey);
+  for (size_t k = 0; k < exs.size(); ++k) {
+    const double ex = exs[k], ey = eys[k];
     const double e = std::hypot(ex, ey);
     se += e;
     se2 += e * e;
     sx += ex;
     sy += ey;
     mx = std::max(mx, e);
-    exs.push_back(ex);
-    eys.push_back(ey);
   }
-  const double n = static_cast<double>(idx.size());
+  const double n = static_cast<double>(exs.size());
   s.mean_m = se / n;
   s.rms_m = std::sqrt(se2 / n);
   s.max_m = mx;
   s.bias_x_m = sx / n;
   s.bias_y_m = sy / n;
-  if (idx.size() < 2) {
+  if (exs.size() < 2) {
     s.sigma_x_m = s.sigma_y_m = kNaN;
   } else {
     double vx = 0, vy = 0;  // two-pass variance: no cancellation

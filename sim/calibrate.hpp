@@ -30,6 +30,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
@@ -69,6 +70,9 @@ struct CalPoint {
   double s_phi = 0, s_psi = 0;  // difference over sum, |S| <= 1
   double x_m = 0, y_m = 0;      // X_s, Y_s: sensor minus LED, sensor frame, metres
   double z_m = 0;               // LED height above the sensor, metres (> 0)
+  // The position the calibration in use gave (the frame's own X_s, Y_s), NaN when not known.
+  double use_x_m = std::numeric_limits<double>::quiet_NaN();
+  double use_y_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 // One carrier's points in time order.
@@ -118,6 +122,8 @@ struct ErrorStats {
 };
 ErrorStats error_stats(const Eq1Coeffs& c, const std::vector<CalPoint>& pts,
                        const std::vector<size_t>& idx);
+// The same statistics of given errors (estimate minus reference per axis, metres).
+ErrorStats error_stats_of(const std::vector<double>& ex, const std::vector<double>& ey);
 // The objective J on points idx.
 double mean_euclidean_error(const Eq1Coeffs& c, const std::vector<CalPoint>& pts,
                             const std::vector<size_t>& idx);

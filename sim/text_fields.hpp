@@ -3,7 +3,10 @@
 #ifndef HC_SIM_TEXT_FIELDS_HPP
 #define HC_SIM_TEXT_FIELDS_HPP
 
+#include <charconv>
+#include <optional>
 #include <string>
+#include <system_error>
 #include <vector>
 
 namespace hc::sim {
@@ -28,6 +31,20 @@ inline std::vector<std::string> split_fields(const std::string& line) {
     start = p + 1;
   }
   return out;
+}
+
+// A whole field as a decimal number (optional sign, digits, '.', exponent; from_chars, so the
+// locale does not matter); nullopt for anything else. NaN and infinity parse: callers refuse them
+// by name.
+inline std::optional<double> parse_decimal(const std::string& f) {
+  if (f.empty()) return std::nullopt;
+  const char* b = f.data();
+  const char* e = b + f.size();
+  if (*b == '+') ++b;  // from_chars does not take a leading '+'
+  double v = 0;
+  const auto r = std::from_chars(b, e, v);
+  if (r.ec != std::errc() || r.ptr != e) return std::nullopt;
+  return v;
 }
 
 }  // namespace hc::sim

@@ -20,6 +20,7 @@
 #include "sim/vector_set.hpp"
 #include "tools/command.hpp"
 #include "tools/hil_report.hpp"
+#include "tools/mocap_options.hpp"
 #include "tools/numeric_options.hpp"
 #include "tools/plot.hpp"
 
@@ -39,6 +40,7 @@ struct AnalyzeOpts {
   double budget_mm = -1;
   double max_lag_s = 2.0;
   size_t bins = 0;
+  MocapOpts mocap;
 };
 
 std::string read_text(const std::string& path) {
@@ -111,6 +113,33 @@ sim::Analysis load_frame_log(const std::string& text, const AnalyzeOpts& o,
                     " frames of the board against the "
                     "truth of " +
                     o.set + (lost ? ", " + std::to_string(lost) + " lost left out" : ""));
+  return a;
+}
+
+// Input 4: a recording of `hypercube record` against a motion-capture export, aligned in time
+// (sim/mocap.hpp): each carrier with an LED given, its frames against the mocap's positions.
+sim::Analysis load_recording_with_mocap(const AnalyzeOpts& o, const sim::AnalyzeOptions& ao) {
+  const AlignedRun r = load_aligned_run(o.input, o.mocap);
+  print_alignment(r, o.mocap.file);
+  sim::Analysis a;
+  a.kind = "recording_mocap";
+  a.source = o.input;
+  a.options = ao;
+  for (int k = 0; k < 2; ++k) {
+    if (!r.leds[static_cast<size_t>(k)] || (o.carrier >= 0 && o.carrier != k)) continue;
+    sim::Track t =
+        sim::mocap_analysis_track(r.rec.frames, r.mocap, r.align, k,
+                                  *r.leds[static_cast<size_t>(k)], sim::AlignOptions().max_gap_s);
+    if (t.used() < 2) {
+      a.skipped.push_back(std::move(t));
+      continue;
+    }
+    a.stats.push_back(sim::analyze_track(t, ao));
+    a.tracks.push_back(std::move(t));
+  }
+  if (a.tracks.empty())
+    throw sim::AnalyzeError(o.input + ": no carrier with an LED given has 2 usable frames");
+  a.notes.push_back("reference: " + o.mocap.file + " aligned (" + r.align.drift_note + ")");
   return a;
 }
 
@@ -301,15 +330,20 @@ int run_analyze(const AnalyzeOpts& o) {
         throw sim::AnalyzeError(
             "--calibration applies to a vector set (it re-runs the firmware "
             "core on the set's ADC codes), not to a recorded run");
-      if (o.carrier >= 0 && o.set.empty())
+      if (o.carrier >= 0 && o.set.empty() && o.mocap.file.empty())
         throw sim::AnalyzeError(
             "--carrier applies to a vector set or a frame log with --set, not to a recorded run");
       if (!fs::exists(o.input))
         throw sim::AnalyzeError(o.input +
                                 ": no such file or folder (give a vector set folder or "
                                 "a recorded-run CSV)");
-      const std::string text = read_text(o.input);
-      if (!o.set.empty()) {
+      if (!o.mocap.file.empty()) {
+        if (!o.set.empty()) throw sim::AnalyzeError("--mocap and --set: give one reference");
+        a = load_recording_with_mocap(o, ao);
+      }
+      const std::string text = o.mocap.file.empty() ? read_text(o.input) : std::string();
+      if (!o.mocap.file.empty()) {
+      } else if (!o.set.empty()) {
         a = load_frame_log(text, o, ao);
       } else if (text.rfind("frame_index,received,", 0) == 0) {
         throw sim::AnalyzeError(o.input +
@@ -320,7 +354,8 @@ int run_analyze(const AnalyzeOpts& o) {
                      0) == 0) {
         throw sim::AnalyzeError(o.input +
                                 ": a recording of `hypercube record`: it holds no reference to "
-                                "measure against (docs/recording.md says how to add one)");
+                                "measure against; give the motion capture with --mocap FILE --led "
+                                "X,Y,Z (docs/mocap.md)");
       } else {
         a = sim::analyze_recorded_run(text, o.input, ao);
       }
@@ -390,6 +425,7 @@ const CommandRegistrar reg(60, [](CLI::App& app) {
   c->add_option("--max-lag-s", o->max_lag_s, "autocorrelation lags up to this (s)")
       ->check(NumberAbove(0, 1e6))
       ->capture_default_str();
+  add_mocap_options(c, o->mocap);
   c->add_option("--bins", o->bins, "histogram bins (0 = Freedman-Diaconis)")
       ->check(CountIn(0, 100000))
       ->capture_default_str();

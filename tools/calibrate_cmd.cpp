@@ -13,9 +13,11 @@
 #include <sstream>
 
 #include "sim/calibrate.hpp"
+#include "sim/eq1_fit.hpp"
 #include "sim/input_file.hpp"
 #include "sim/vector_set.hpp"
 #include "tools/command.hpp"
+#include "tools/mocap_options.hpp"
 #include "tools/numeric_options.hpp"
 #include "tools/plot.hpp"
 
@@ -32,6 +34,7 @@ struct CalibrateOpts {
   std::optional<double> z_m;
   int max_iterations = 1000;
   bool quiet = false;
+  MocapOpts mocap;
 };
 
 std::string mm(double m) {
@@ -48,6 +51,28 @@ void print_row(const char* name, const sim::ErrorStats& s) {
 }
 
 sim::CalInput read_input(const CalibrateOpts& o) {
+  if (!o.mocap.file.empty()) {
+    if (std::filesystem::is_directory(o.input))
+      throw sim::CalibrationError(
+          "--mocap applies to a recording of `hypercube record`, not to a "
+          "vector set (whose truth is its own)");
+    AlignedRun a;
+    try {
+      a = load_aligned_run(o.input, o.mocap);
+    } catch (const sim::MocapAlignError& e) {
+      throw sim::CalibrationFitError(std::string("alignment refused: ") + e.what());
+    }
+    if (!o.quiet) print_alignment(a, o.mocap.file);
+    std::array<size_t, 2> no_pose{};
+    sim::CalInput in = sim::calibration_input_from_mocap(a.rec.frames, a.mocap, a.align, a.leds,
+                                                         sim::AlignOptions().max_gap_s, &no_pose);
+    if (o.z_m) in.z_um = static_cast<int32_t>(std::llround(*o.z_m * 1e6));
+    for (const auto& d : in.carriers)
+      if (no_pose[static_cast<size_t>(d.carrier)] && !o.quiet)
+        std::printf("  carrier %d: %zu frames without a mocap pose left out\n", d.carrier,
+                    no_pose[static_cast<size_t>(d.carrier)]);
+    return in;
+  }
   if (std::filesystem::is_directory(o.input)) {
     if (o.z_m) {
       throw sim::CalibrationError(
@@ -162,6 +187,38 @@ int run_calibrate(const CalibrateOpts& o) {
       print_row("fit train", c.train);
       print_row("least sq. held-out", c.ls_held_out);
       print_row("fit held-out", c.held_out);
+      // The calibration in use: the frames' own positions when the input has them (a set's
+      // firmware calibration, a recording's board), else the firmware's geometric default.
+      for (const auto* d : chosen) {
+        if (d->carrier != c.carrier) continue;
+        const sim::CalSplit sp = sim::holdout_split(d->points.size(), o.holdout, o.block);
+        bool known = !sp.held_out.empty();
+        std::vector<double> ex, ey;
+        for (size_t i : sp.held_out) {
+          const auto& p = d->points[i];
+          known = known && std::isfinite(p.use_x_m);
+          ex.push_back(p.use_x_m - p.x_m);
+          ey.push_back(p.use_y_m - p.y_m);
+        }
+        const sim::ErrorStats use =
+            known ? sim::error_stats_of(ex, ey)
+                  : sim::error_stats(sim::geometric_calibration(20.0), d->points, sp.held_out);
+        print_row(known ? "in use held-out" : "geometric held-out", use);
+        const std::string which = known ? "the calibration in use" : "the geometric calibration";
+        if (std::isfinite(use.mean_m) && std::isfinite(c.held_out.mean_m)) {
+          if (c.held_out.mean_m > use.mean_m)
+            std::printf(
+                "  the new fit is WORSE on the held-out data than %s (mean %s mm against "
+                "%s mm): keep %s\n",
+                which.c_str(), mm(c.held_out.mean_m).c_str(), mm(use.mean_m).c_str(),
+                known ? "the one in use" : "the geometric one");
+          else
+            std::printf(
+                "  the new fit is better on the held-out data than %s (mean %s mm against "
+                "%s mm)\n",
+                which.c_str(), mm(c.held_out.mean_m).c_str(), mm(use.mean_m).c_str());
+        }
+      }
     }
     std::printf("wrote %s\n", o.out.c_str());
   }
@@ -196,6 +253,7 @@ const CommandRegistrar reg(55, [](CLI::App& app) {
       ->check(IntegerIn(0, 1000000))
       ->capture_default_str();
   c->add_flag("-q,--quiet", o->quiet, "no progress and no summary");
+  add_mocap_options(c, o->mocap);
   return std::make_pair(c, Runner([o] { return run_calibrate(*o); }));
 });
 

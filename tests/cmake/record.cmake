@@ -56,6 +56,17 @@ if(TARGET hc_hil AND HC_FIRMWARE_ELF)
   endif()
 endif()
 
+# The lab loop with a known answer (docs/mocap.md): record a run driven by the XY-table set, align
+# and calibrate it against a mocap export simulated from the set's truth, analyse it.
+if(TARGET hc_hil AND HC_FIRMWARE_ELF)
+  add_test(NAME hil.record.driven_run_equals_the_host_core_and_aligns_with_its_mocap_within_a_frame
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/record_drive_check.sh $<TARGET_FILE:hypercube>
+                   ${HC_FIRMWARE_ELF} ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table
+                   ${CMAKE_CURRENT_BINARY_DIR}/record_runs/drive)
+  set_tests_properties(hil.record.driven_run_equals_the_host_core_and_aligns_with_its_mocap_within_a_frame
+                       PROPERTIES LABELS hil TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS drive")
+endif()
+
 # `hypercube analyze` reads a frame log of `hypercube hil` against its set: the same summary as
 # `analyze` on the set (tests/cli/analyze_frame_log.sh).
 if(TARGET hc_hil AND HC_FIRMWARE_ELF)

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# record_drive_check.sh HYPERCUBE FW.elf SET OUT: the lab loop on the virtual board with a known
+# answer (docs/mocap.md). `hypercube record --drive SET --seconds 2.5`: exit 0, every recorded
+# frame equal to the host core on the board's codes, accuracy matching the set's own, a clean
+# end line; `hypercube mocap-sim` makes the set's truth a mocap export (offset 3.2173 s, 150 ppm,
+# 0.15 mm, 3 % dropouts); `calibrate RUN --mocap` aligns it within one frame (10 ms) of the
+# known offset and fits; `analyze RUN --mocap` analyses it against the mocap.
+set -u
+hc=$1 fw=$2 set=$3 out=$4
+rm -rf "$out" && mkdir -p "$out"
+run=$out/run.csv
+"$hc" record --vboard "$fw" --drive "$set" --seconds 2.5 -o "$run" -q >"$out/record.txt" 2>&1 ||
+  { echo "FAIL: record exit $?"; cat "$out/record.txt"; exit 1; }
+grep -q "250 of 250 recorded frames equal the host core" "$out/record.txt" &&
+  grep -q "accuracy matches the set's own" "$out/record.txt" &&
+  grep -q '^# end: clean, 250 frames, 0 missing' "$run" ||
+  { echo "FAIL: record"; cat "$out/record.txt"; tail -1 "$run"; exit 1; }
+python3 "$(dirname "$0")/check_recording.py" "$run" clean 250 || exit 1
+"$hc" mocap-sim "$set" -o "$out/mocap.csv" --offset 3.2173 --drift-ppm 150 --seed 7 >/dev/null ||
+  { echo "FAIL: mocap-sim"; exit 1; }
+"$hc" calibrate "$run" --mocap "$out/mocap.csv" --led 0,0,1.5 --z-m 1.5 -o "$out/cal.json" \
+  >"$out/calibrate.txt" 2>&1 || { echo "FAIL: calibrate exit $?"; cat "$out/calibrate.txt"; exit 1; }
+# Frame n's centre is board time 0.01 n - 0.005, set time 0.01 n + 0.005: the offset of the
+# board's clock is 3.2173 + (1 + 150e-6) 0.01 = 3.227301 s.
+off=$(sed -n 's/.*mocap time = \([0-9.]*\) s.*/\1/p' "$out/calibrate.txt")
+awk -v o="$off" 'BEGIN { d = o - 3.227301; if (d < 0) d = -d; exit !(o != "" && d < 0.010) }' ||
+  { echo "FAIL: offset '$off' s is not within 10 ms of 3.227301 s"; cat "$out/calibrate.txt"; exit 1; }
+grep -q "in use held-out" "$out/calibrate.txt" || { echo "FAIL: no in-use row"; exit 1; }
+"$hc" analyze "$run" --mocap "$out/mocap.csv" --led 0,0,1.5 >"$out/analyze.txt" 2>&1 ||
+  { echo "FAIL: analyze exit $?"; cat "$out/analyze.txt"; exit 1; }
+grep -q '^carrier0 ' "$out/analyze.txt" || { echo "FAIL: analyze"; cat "$out/analyze.txt"; exit 1; }
+echo "PASS drive: offset $off s (known 3.227301 s)"
