@@ -79,7 +79,8 @@ inline void print_alignment(const AlignedRun& a, const std::string& file) {
   std::printf("mocap %s: %s%s%s, %zu samples at %.1f Hz, %zu dropped\n", file.c_str(),
               sim::mocap_format_name(a.mocap.format), a.mocap.body.empty() ? "" : " body ",
               a.mocap.body.c_str(), a.mocap.t_s.size(), a.mocap.rate_hz, a.mocap.dropped);
-  std::printf("aligned on carrier %d: mocap time = %.6f s (+- %.3f ms) + board time", a.carrier,
+  // 0.1 ms: the board clock's microsecond phase moves the last digits from run to run.
+  std::printf("aligned on carrier %d: mocap time = %.4f s (+- %.1f ms) + board time", a.carrier,
               a.align.offset_s, 1e3 * a.align.offset_sigma_s);
   if (a.align.drift_estimated)
     std::printf(" x (1 %+.2f ppm +- %.2f ppm)", 1e6 * a.align.drift, 1e6 * a.align.drift_sigma);

@@ -4,7 +4,7 @@
 # frame equal to the host core on the board's codes, accuracy matching the set's own, a clean
 # end line; `hypercube mocap-sim` makes the set's truth a mocap export (offset 3.2173 s, 150 ppm,
 # 0.15 mm, 3 % dropouts); `calibrate RUN --mocap` aligns it within one frame (10 ms) of the
-# known offset and fits; `analyze RUN --mocap` analyses it against the mocap.
+# known offset and fits; `analyze RUN --mocap` analyses it against the mocap; refusals.
 set -u
 hc=$1 fw=$2 set=$3 out=$4
 rm -rf "$out" && mkdir -p "$out"
@@ -29,4 +29,18 @@ grep -q "in use held-out" "$out/calibrate.txt" || { echo "FAIL: no in-use row"; 
 "$hc" analyze "$run" --mocap "$out/mocap.csv" --led 0,0,1.5 >"$out/analyze.txt" 2>&1 ||
   { echo "FAIL: analyze exit $?"; cat "$out/analyze.txt"; exit 1; }
 grep -q '^carrier0 ' "$out/analyze.txt" || { echo "FAIL: analyze"; cat "$out/analyze.txt"; exit 1; }
+# Refusals: a take of a sensor that did not move (the static lighting_dark set's truth) is exit 1
+# naming the reason; a Vicon file without its Segments section and a missing --led are exit 2.
+"$hc" mocap-sim "$(dirname "$set")/lighting_dark" -o "$out/static.csv" >/dev/null
+err=$("$hc" calibrate "$run" --mocap "$out/static.csv" --led 0,0,1.5 -o "$out/x.json" 2>&1); rc=$?
+[ "$rc" -eq 1 ] && case $err in *"alignment refused"*"too little motion"*) ;; *) false ;; esac ||
+  { echo "FAIL: static take: exit $rc: $err"; exit 1; }
+printf 'Trajectories\n100\n,,s:m1,,\nFrame,Sub Frame,X,Y,Z\n,,mm,mm,mm\n1,0,1,2,3\n' >"$out/traj.csv"
+err=$("$hc" analyze "$run" --mocap "$out/traj.csv" --led 0,0,1.5 2>&1); rc=$?
+[ "$rc" -eq 2 ] && case $err in *"without a Segments section"*) ;; *) false ;; esac ||
+  { echo "FAIL: Vicon trajectories: exit $rc: $err"; exit 1; }
+err=$("$hc" calibrate "$run" --mocap "$out/mocap.csv" -o "$out/x.json" 2>&1); rc=$?
+[ "$rc" -eq 2 ] && case $err in *"--led X,Y,Z"*) ;; *) false ;; esac ||
+  { echo "FAIL: no --led: exit $rc: $err"; exit 1; }
+[ ! -e "$out/x.json" ] || { echo "FAIL: a refused calibration wrote its file"; exit 1; }
 echo "PASS drive: offset $off s (known 3.227301 s)"
