@@ -1,5 +1,6 @@
-// The recording writer (hil/recording.hpp): its lines, the board clock unwrapped across the
-// 32-bit timestamp's wrap, lost and repeated frames counted, a file never overwritten.
+// The recording writer and reader (hil/recording.hpp): its lines, the board clock unwrapped across
+// the 32-bit timestamp's wrap, lost and repeated frames counted, a file never overwritten; read
+// back with every number range-checked.
 #include "hil/recording.hpp"
 
 #include <gtest/gtest.h>
@@ -110,4 +111,73 @@ TEST(RecordingTest, ExistingFileIsNeverOverwritten) {
 }
 
 }  // namespace
+TEST(RecordingTest, ReadBackGivesEveryFrameTheMetadataAndTheEndLineOrNoneWhenKilled) {
+  const std::string p = temp_path("readback.csv");
+  proto::FrameMsg f = frame(0, 1000);
+  f.heading_turns = 123456789u;
+  f.carrier[0].flags = 0;
+  f.carrier[0].s_phi_q29 = -536870912;  // -1: the ratio's end of range
+  f.carrier[0].s_psi_q29 = 12345;
+  f.carrier[0].x_um = -300000;
+  f.carrier[0].y_um = 200000;
+  f.carrier[1].flags = 11;
+  {
+    RecordingWriter w(p, {{"board", "test"}});
+    w.write(f, 0.5, LinkCounters{});
+    proto::FrameMsg g = frame(1, 11000);
+    w.write(g, 0.51, LinkCounters{});
+    const RecordingRead killed = parse_recording(read(p), p);  // no end line yet
+    EXPECT_EQ(killed.frames.size(), 2u);
+    EXPECT_EQ(killed.end, "");
+    w.finish(RecordingEnd::Clean, "");
+  }
+  const RecordingRead r = parse_recording(read(p), p);
+  ASSERT_EQ(r.frames.size(), 2u);
+  EXPECT_EQ(r.meta.at(0).first, "board");
+  EXPECT_EQ(r.end.rfind("clean, 2 frames", 0), 0u);
+  EXPECT_EQ(r.frames[0].t_s, 0.0);
+  EXPECT_EQ(r.frames[1].t_s, 0.01);
+  EXPECT_EQ(r.frames[1].frame_index, 1u);
+  EXPECT_EQ(r.frames[0].heading_turns, 123456789u);
+  EXPECT_EQ(r.frames[0].s_phi_q29[0], -536870912);
+  EXPECT_EQ(r.frames[0].s_psi_q29[0], 12345);
+  EXPECT_EQ(r.frames[0].x_um[0], -300000);
+  EXPECT_EQ(r.frames[0].y_um[0], 200000);
+  EXPECT_EQ(r.frames[0].flags[1], 11);
+  std::filesystem::remove(p);
+}
+
+TEST(RecordingTest, ReadBackRefusesAnotherHeaderAndNumbersOutOfTheirColumnsRange) {
+  std::string header;
+  for (const auto& c : recording_columns()) header += (header.empty() ? "" : ",") + c;
+  const std::string line = recording_line(frame(0, 0), 0.0, 0, LinkCounters{});
+  auto error = [](const std::string& text) {
+    try {
+      parse_recording(text, "r.csv");
+    } catch (const RecordingError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("t_s,x_m\n").find("r.csv:1: not a recording"), std::string::npos);
+  EXPECT_NE(error(header + "\n").find("holds no frame"), std::string::npos);
+  // c0_s_phi_q29 beyond +-2^29 (a ratio above 1), c0_flags above 255, a negative frame index.
+  auto with = [&](const std::string& col, const std::string& v) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    const auto& cols = recording_columns();
+    f[static_cast<size_t>(std::find(cols.begin(), cols.end(), col) - cols.begin())] = v;
+    std::string out;
+    for (const auto& x : f) out += (out.empty() ? "" : ",") + x;
+    return header + "\n" + out + "\n";
+  };
+  EXPECT_NE(error(with("c0_s_phi_q29", "536870913")).find("r.csv:2: column 'c0_s_phi_q29'"),
+            std::string::npos);
+  EXPECT_NE(error(with("c0_flags", "256")).find("column 'c0_flags'"), std::string::npos);
+  EXPECT_NE(error(with("frame_index", "-1")).find("column 'frame_index'"), std::string::npos);
+  EXPECT_NE(error(with("t_s", "nan")).find("column 't_s'"), std::string::npos);
+  EXPECT_NE(error(header + "\n" + line + ",9\n").find("fields, the header has"), std::string::npos);
+}
+
 }  // namespace hc::hil
