@@ -65,6 +65,12 @@ if(TARGET hc_hil AND HC_FIRMWARE_ELF)
                    ${CMAKE_CURRENT_BINARY_DIR}/record_runs/drive)
   set_tests_properties(hil.record.driven_run_equals_the_host_core_and_aligns_with_its_mocap_within_a_frame
                        PROPERTIES LABELS hil TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS drive")
+  add_test(NAME hil.record.driven_run_killed_with_sigkill_is_read_back_and_aligned
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/record_drive_check.sh $<TARGET_FILE:hypercube>
+                   ${HC_FIRMWARE_ELF} ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table
+                   ${CMAKE_CURRENT_BINARY_DIR}/record_runs/drive_kill kill)
+  set_tests_properties(hil.record.driven_run_killed_with_sigkill_is_read_back_and_aligned
+                       PROPERTIES LABELS hil TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS drive kill")
 endif()
 
 # `hypercube analyze` reads a frame log of `hypercube hil` against its set: the same summary as

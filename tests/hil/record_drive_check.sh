@@ -1,14 +1,36 @@
 #!/usr/bin/env bash
-# record_drive_check.sh HYPERCUBE FW.elf SET OUT: the lab loop on the virtual board with a known
+# record_drive_check.sh HYPERCUBE FW.elf SET OUT [kill]: the lab loop on the virtual board with a known
 # answer (docs/mocap.md). `hypercube record --drive SET --seconds 2.5`: exit 0, every recorded
 # frame equal to the host core on the board's codes, accuracy matching the set's own, a clean
 # end line; `hypercube mocap-sim` makes the set's truth a mocap export (offset 3.2173 s, 150 ppm,
 # 0.15 mm, 3 % dropouts); `calibrate RUN --mocap` aligns it within one frame (10 ms) of the
 # known offset and fits; `analyze RUN --mocap` analyses it against the mocap; refusals.
+# kill: the driven recording killed (SIGKILL) once 250 frames are in it: the lines left are
+# complete, there is no end line, and `analyze --mocap` reads and aligns what it holds.
 set -u
-hc=$1 fw=$2 set=$3 out=$4
+hc=$1 fw=$2 set=$3 out=$4 mode=${5:-}
 rm -rf "$out" && mkdir -p "$out"
 run=$out/run.csv
+if [ "$mode" = kill ]; then
+  "$hc" mocap-sim "$set" -o "$out/mocap.csv" --offset 3.2173 --drift-ppm 150 --seed 7 >/dev/null
+  "$hc" record --vboard "$fw" --drive "$set" -o "$run" -q >/dev/null 2>&1 &
+  pid=$!
+  n=0
+  for _ in $(seq 1 300); do  # up to 30 s
+    [ -f "$run" ] && n=$(grep -c '^[0-9]' "$run")
+    [ "$n" -ge 250 ] && break
+    sleep 0.1
+  done
+  kill -9 "$pid"
+  wait "$pid" 2>/dev/null
+  [ "$n" -ge 250 ] || { echo "FAIL: only $n frames before the kill"; exit 1; }
+  python3 "$(dirname "$0")/check_recording.py" "$run" killed 250 || exit 1
+  "$hc" analyze "$run" --mocap "$out/mocap.csv" --led 0,0,1.5 >"$out/analyze.txt" 2>&1 ||
+    { echo "FAIL: analyze of the killed recording: exit $?"; cat "$out/analyze.txt"; exit 1; }
+  grep -q '^carrier0 ' "$out/analyze.txt" || { echo "FAIL: analyze"; cat "$out/analyze.txt"; exit 1; }
+  echo "PASS drive kill: $(grep -c '^[0-9]' "$run") frames read back and aligned"
+  exit 0
+fi
 "$hc" record --vboard "$fw" --drive "$set" --seconds 2.5 -o "$run" -q >"$out/record.txt" 2>&1 ||
   { echo "FAIL: record exit $?"; cat "$out/record.txt"; exit 1; }
 grep -q "250 of 250 recorded frames equal the host core" "$out/record.txt" &&
