@@ -93,16 +93,37 @@ sim::Analysis load_vector_set(const AnalyzeOpts& o, const sim::AnalyzeOptions& a
   return a;
 }
 
-// Input 3: the board's frames that `hypercube hil` logged for a set (<set>_<mode>.frames.csv),
-// against that set's truth: the statistics of the run's accuracy check (hil::board_frame_tables).
+// Input 3: the board's frames that `hypercube hil` logged for a set (<set>_<mode>.frames.csv), or
+// a recording of `hypercube record --drive SET`, against that set's truth: the statistics of the
+// run's accuracy check (hil::board_frame_tables).
 sim::Analysis load_frame_log(const std::string& text, const AnalyzeOpts& o,
                              const sim::AnalyzeOptions& ao) {
   const hil::Stimulus st = hil::load_stimulus(o.set);
   std::vector<hil::FrameRecord> records;
-  try {
-    records = parse_frame_log(text, o.input);
-  } catch (const std::invalid_argument& e) {
-    throw sim::AnalyzeError(e.what());
+  const auto& rc = hil::recording_columns();
+  if (text.rfind(rc[0] + "," + rc[1] + ",", 0) == 0) {
+    // A recording of `hypercube record --drive SET`: live frame n is set frame n.
+    for (const sim::SensorFrame& f : hil::parse_recording(text, o.input).frames) {
+      hil::FrameRecord r;
+      r.frame_index = f.frame_index;
+      r.received = true;
+      r.board.frame_index = f.frame_index;
+      r.board.heading_turns = f.heading_turns;
+      for (size_t k = 0; k < 2; ++k) {
+        r.board.carrier[k].flags = f.flags[k];
+        r.board.carrier[k].s_phi_q29 = f.s_phi_q29[k];
+        r.board.carrier[k].s_psi_q29 = f.s_psi_q29[k];
+        r.board.carrier[k].x_um = f.x_um[k];
+        r.board.carrier[k].y_um = f.y_um[k];
+      }
+      records.push_back(r);
+    }
+  } else {
+    try {
+      records = parse_frame_log(text, o.input);
+    } catch (const std::invalid_argument& e) {
+      throw sim::AnalyzeError(e.what());
+    }
   }
   size_t lost = 0;
   for (const auto& r : records) lost += r.received ? 0 : 1;
@@ -409,7 +430,8 @@ const CommandRegistrar reg(60, [](CLI::App& app) {
   c->add_option("-o,--out", o->out,
                 "output folder: summary.json, per track <name>/ plots and their data (CSV)");
   c->add_option("--set", o->set,
-                "input is a frame log of `hypercube hil`: the vector set it ran (its truth)")
+                "input is a frame log of `hypercube hil` or a recording of `hypercube record "
+                "--drive SET`: the vector set it ran (its truth)")
       ->check(CLI::ExistingDirectory);
   c->add_option("--carrier", o->carrier, "vector set: analyse only this carrier (0 or 1)")
       ->check(IntegerIn(0, 1));

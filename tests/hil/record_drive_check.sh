@@ -51,6 +51,10 @@ grep -q "in use held-out" "$out/calibrate.txt" || { echo "FAIL: no in-use row"; 
 "$hc" analyze "$run" --mocap "$out/mocap.csv" --led 0,0,1.5 >"$out/analyze.txt" 2>&1 ||
   { echo "FAIL: analyze exit $?"; cat "$out/analyze.txt"; exit 1; }
 grep -q '^carrier0 ' "$out/analyze.txt" || { echo "FAIL: analyze"; cat "$out/analyze.txt"; exit 1; }
+# The recording against the set's truth: analyze reads it with --set like a hil frame log.
+"$hc" analyze "$run" --set "$set" >"$out/analyze_set.txt" 2>&1 &&
+  grep -q '^carrier0 ' "$out/analyze_set.txt" ||
+  { echo "FAIL: analyze --set"; cat "$out/analyze_set.txt"; exit 1; }
 # Refusals: a take of a sensor that did not move (the static lighting_dark set's truth) is exit 1
 # naming the reason; a Vicon file without its Segments section and a missing --led are exit 2.
 "$hc" mocap-sim "$(dirname "$set")/lighting_dark" -o "$out/static.csv" >/dev/null
