@@ -232,20 +232,24 @@ def firmware_frame_table():
     f = fw()
     return ["| | cycles |", "|---|---|",
             f"| one frame, worst of eight (benchmark ELF) | **{n(f['frame'])}** (budget 16,000: "
-            f"met, {f['spare']} % to spare; 23,524 before the word-pair kernels, 31,143 before the "
-            f"first AVR paths, 41,140 before the shared sine) |",
+            f"met, {f['spare']} % to spare; gate 11,500; 13,768 before the magnitude sine and the "
+            f"unrolled division, 23,524 before the word-pair kernels, 31,143 before the first AVR "
+            f"paths, 41,140 before the shared sine) |",
             f"| one frame, worst of {f['ls_frames']} lockstep frames in the real firmware "
             f"(`fw_elf_check`, full calibration) | {n(f['ls_max'])}, all {f['ls_exact']} bit-exact "
             f"against the host |",
-            f"| per carrier: 2 × `ratio_q29` (30-step long division in assembly) | 2 × "
+            f"| per carrier: 2 × `ratio_q29` (30-step long division in assembly, unrolled) | 2 × "
             f"{n(f['ratio_q29'])} |",
-            f"| per carrier: 2 × `square_q29`, shared by both axes | 2 × {n(f['square_q29'])} |",
-            f"| per carrier: 2 × `eq1_q29` (4 multiply-accumulates into a word pair; the kernel "
+            f"| per carrier: 2 × `square_q29` (unsigned square of the magnitude), shared by both "
+            f"axes | 2 × {n(f['square_q29'])} |",
+            f"| per carrier: 2 × `eq1_q29` (4 product-scanning multiply-accumulates into a word "
+            f"pair; the kernel "
             f"measures {n(f['eq1_q29'])} with its squares) | 2 × "
             f"~{round((f['eq1_q29'] - 2 * f['square_q29']) / 10) * 10:,} |",
             f"| per carrier: 2 × `offset_um` (9-byte unsigned product, shift and saturation on "
             f"bytes) | 2 × {n(f['offset_um'])} |",
-            f"| per frame: `sin_q30` + `cos_q30` (once, shared by both carriers) | 2 × "
+            f"| per frame: `sin_q30` + `cos_q30` (once, shared by both carriers; Horner on "
+            f"magnitudes, products of 1 to 4 bytes) | 2 × "
             f"{n(f['sin_q30'])} |",
             f"| FRAME encoding (`proto::encode_frame`, {f['frame_bytes']} bytes: fields by pointer, "
             f"then one pass of CRC and COBS) | {n(f['encode'])} (was 7,812: 29 cycles a byte) |"]
@@ -270,7 +274,7 @@ def firmware_modes_table():
         f"| live: processing (`cycles` field, incl. interrupts inside it) | mean "
         f"{n(f['live_mean'])}, max {n(f['live_max'])} cycles |",
         f"| live: **total CPU load** | **{f['cpu']} %** (budget 25 %: met; the test fails above "
-        f"25 %) = interrupt handlers {f['irq']} % + `BoardApp::send_frame` outside them "
+        f"19.5 %) = interrupt handlers {f['irq']} % + `BoardApp::send_frame` outside them "
         f"{f['main']} % ({n(f['send_frame'])} cycles a frame: processing, FRAME assembly and "
         f"encoding, the copy into the transmit ring) |",
         f"| live: interrupt handlers (cycles from each `__vector_N` entry to its `reti`, + 8 "
@@ -286,15 +290,17 @@ def firmware_modes_table():
 
 def firmware_kernels_table():
     f = fw()
-    return ["| | cycles now | before the word kernels | earlier |", "|---|---|---|---|",
+    return ["| | cycles now | before the magnitude sine | before the word kernels | earlier |",
+            "|---|---|---|---|---|",
             f"| one two-carrier frame, worst of the benchmark's eight | **{n(f['frame'])}** "
-            f"(budget 16,000) | 23,524 | 31,143; 41,140 before the shared sine |",
-            f"| `ratio_q29` | {n(f['ratio_q29'])} | 1,124 | 1,587 (64-bit division) |",
-            f"| `square_q29` | {n(f['square_q29'])} | 326 | 377 |",
-            f"| `eq1_q29` with its two squares | {n(f['eq1_q29'])} | 1,827 | 2,160 |",
-            f"| `offset_um` | {n(f['offset_um'])} | 845 | 1,294 |",
-            f"| `sin_q30` | {n(f['sin_q30'])} | 2,872 | 4,257 |",
-            f"| `rotate_um` with `heading_trig` | {n(f['rotate_um'])} | 7,335 | |"]
+            f"(budget 16,000, gate 11,500) | 13,768 | 23,524 | 31,143; 41,140 before the shared "
+            f"sine |",
+            f"| `ratio_q29` | {n(f['ratio_q29'])} | 662 | 1,124 | 1,587 (64-bit division) |",
+            f"| `square_q29` | {n(f['square_q29'])} | 193 | 326 | 377 |",
+            f"| `eq1_q29` with its two squares | {n(f['eq1_q29'])} | 1,158 | 1,827 | 2,160 |",
+            f"| `offset_um` | {n(f['offset_um'])} | 391 | 845 | 1,294 |",
+            f"| `sin_q30` | {n(f['sin_q30'])} | 1,484 | 2,872 | 4,257 |",
+            f"| `rotate_um` with `heading_trig` | {n(f['rotate_um'])} | 3,951 | 7,335 | |"]
 
 
 def firmware_performance():
@@ -304,13 +310,13 @@ def firmware_performance():
         f"| one two-carrier frame, worst of the benchmark's eight (full calibrations, near-unity "
         f"ratios, negative values, four quadrants) | **{n(f['frame'])} cycles** "
         f"({f['frame'] / 16e3:.2f} ms) | ≤ 16,000: **met** | (1) line `frame_cycles max=`; "
-        f"`Firmware.WorstFrameWithin16000Cycles` fails above 16,000 |",
+        f"`Firmware.WorstFrameWithin11500Cycles` fails above 11,500 |",
         f"| the same in the real firmware: lockstep / live (live includes the interrupts inside "
         f"it) | {n(f['ls_max'])} / {n(f['live_max'])} cycles | | (2) lines `lockstep:`, `live:` |",
         f"| FRAME encoding ({f['frame_bytes']} bytes) | {n(f['encode'])} cycles | | (1) line "
         f"`encode_frame` |",
         f"| live-mode total CPU load | **{f['cpu']} %** | ≤ 25 %: **met** | (2) line `live: CPU "
-        f"load`; `Firmware.ElfRunsAllModesInSimavr` fails above 25 % |",
+        f"load`; `Firmware.ElfRunsAllModesInSimavr` fails above 19.5 % |",
         f"| its split: interrupt handlers | {f['irq']} %: slot interrupt "
         f"{sum(fw()[f'v{v}'][2] for v in ('17', 'hc_slot_inner', 'hc_slot_round', 'hc_slot_full')):.1f} % "
         f"(lean handler {vec('hc_slot_inner')}, round handler {vec('hc_slot_round')}, full handler "

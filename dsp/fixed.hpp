@@ -307,14 +307,36 @@ HC_AVR_INLINE void umul_words(uint32_t a, uint32_t b, uint32_t* lo, uint32_t* hi
   *hi = h;
 }
 
-// (hi:lo) += a * b, modulo 2^64.
+// (hi:lo) += a * b, modulo 2^64. Product scanning: the byte products of one column go to the
+// sum's bytes k, k + 1 and a pending carry byte c for k + 2, folded into byte k + 2 before the
+// next column (CLR keeps the carry flag): 5 cycles a product and 3 a column, against a carry
+// run to byte 7 after every product (about 16 cycles less a product).
+#define HC_AVR_PS(ai, bj, lk, lk1) \
+  "mul %" ai "[a], %" bj "[b]\n\tadd " lk ", r0\n\tadc " lk1 ", r1\n\tadc %[c], %[z]\n\t"
+#define HC_AVR_FOLD(lk2) "add " lk2 ", %[c]\n\tclr %[c]\n\tadc %[c], %[z]\n\t"
+// clang-format off
+#define HC_AVR_MAC_COLUMNS                                                      \
+  HC_AVR_PS("A", "A", "%A[l]", "%B[l]") HC_AVR_FOLD("%C[l]")                    \
+  HC_AVR_PS("A", "B", "%B[l]", "%C[l]") HC_AVR_PS("B", "A", "%B[l]", "%C[l]")   \
+  HC_AVR_FOLD("%D[l]")                                                          \
+  HC_AVR_PS("A", "C", "%C[l]", "%D[l]") HC_AVR_PS("B", "B", "%C[l]", "%D[l]")   \
+  HC_AVR_PS("C", "A", "%C[l]", "%D[l]") HC_AVR_FOLD("%A[h]")                    \
+  HC_AVR_PS("A", "D", "%D[l]", "%A[h]") HC_AVR_PS("B", "C", "%D[l]", "%A[h]")   \
+  HC_AVR_PS("C", "B", "%D[l]", "%A[h]") HC_AVR_PS("D", "A", "%D[l]", "%A[h]")   \
+  HC_AVR_FOLD("%B[h]")                                                          \
+  HC_AVR_PS("B", "D", "%A[h]", "%B[h]") HC_AVR_PS("C", "C", "%A[h]", "%B[h]")   \
+  HC_AVR_PS("D", "B", "%A[h]", "%B[h]") HC_AVR_FOLD("%C[h]")                    \
+  HC_AVR_PS("C", "D", "%B[h]", "%C[h]") HC_AVR_PS("D", "C", "%B[h]", "%C[h]")   \
+  "add %D[h], %[c]\n\t"                                                         \
+  "mul %D[a], %D[b]\n\tadd %C[h], r0\n\tadc %D[h], r1\n\t"
+// clang-format on
 HC_AVR_INLINE void mac_words(int32_t a, int32_t b, uint32_t* lo, uint32_t* hi) {
   uint32_t l = *lo;
   uint32_t h = *hi;
   uint8_t z;
-  __asm__("clr %[z]\n\t" HC_AVR_DIAG(HC_AVR_ADDP, HC_AVR_ADC)
-              HC_AVR_OFFDIAG(HC_AVR_ADDP, HC_AVR_ADC) "clr r1\n\t" HC_AVR_SIGNFIX("sub", "sbc")
-          : [l] "+&r"(l), [h] "+&r"(h), [z] "=&r"(z)
+  uint8_t c;
+  __asm__("clr %[z]\n\tclr %[c]\n\t" HC_AVR_MAC_COLUMNS "clr r1\n\t" HC_AVR_SIGNFIX("sub", "sbc")
+          : [l] "+&r"(l), [h] "+&r"(h), [z] "=&r"(z), [c] "=&r"(c)
           : [a] "r"(a), [b] "r"(b)
           : "r0");
   *lo = l;
@@ -331,6 +353,32 @@ HC_AVR_INLINE void msc_words(int32_t a, int32_t b, uint32_t* lo, uint32_t* hi) {
           : [l] "+&r"(l), [h] "+&r"(h), [z] "=&r"(z)
           : [a] "r"(a), [b] "r"(b)
           : "r0");
+  *lo = l;
+  *hi = h;
+}
+
+// (hi:lo) += a[0] b[0] + ... + a[n-1] b[n-1] (1 <= n <= 255), modulo 2^64: mac_words in a loop
+// inside the kernel, the operands loaded from memory (a C sequence of mac_words with eight
+// operands live makes avr-gcc spill the word pair around every product).
+HC_AVR_INLINE void mac_words_n(const int32_t* a, const int32_t* b, uint8_t n, uint32_t* lo,
+                               uint32_t* hi) {
+  uint32_t l = *lo;
+  uint32_t h = *hi;
+  uint32_t x;
+  uint32_t y;
+  uint8_t z;
+  uint8_t c;
+  uint8_t count = n;
+  __asm__("5:\n\t"  // (labels 1 and 2 are HC_AVR_SIGNFIX's)
+          "ld %A[a], Z+\n\tld %B[a], Z+\n\tld %C[a], Z+\n\tld %D[a], Z+\n\t"
+          "ld %A[b], X+\n\tld %B[b], X+\n\tld %C[b], X+\n\tld %D[b], X+\n\t"
+          "clr %[z]\n\tclr %[c]\n\t" HC_AVR_MAC_COLUMNS "clr r1\n\t" HC_AVR_SIGNFIX("sub", "sbc")
+          "dec %[n]\n\tbreq 6f\n\trjmp 5b\n\t"
+          "6:\n\t"
+          : [l] "+&r"(l), [h] "+&r"(h), [a] "=&r"(x), [b] "=&r"(y), [z] "=&r"(z), [c] "=&r"(c),
+            [n] "+&r"(count), "+z"(a), "+x"(b)
+          :
+          : "r0", "memory");
   *lo = l;
   *hi = h;
 }
@@ -366,6 +414,9 @@ HC_AVR_INLINE uint32_t round_shr_words(uint32_t lo, uint32_t hi, uint8_t* top) {
 #undef HC_AVR_OFFDIAG
 #undef HC_AVR_DIAG
 #undef HC_AVR_SIGNFIX
+#undef HC_AVR_PS
+#undef HC_AVR_FOLD
+#undef HC_AVR_MAC_COLUMNS
 #undef HC_AVR_ADC2
 #undef HC_AVR_ADC3
 #undef HC_AVR_ADC4

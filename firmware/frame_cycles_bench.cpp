@@ -5,7 +5,9 @@
 // work of the firmware (FRAME encoding). Prints one text line per case on UART0 and halts
 // (sleep with interrupts off, which ends a simavr run):
 //   frame_cycles case=<i> cycles=<n>
-//   frame_cycles max=<n> budget=16000 within|OVER
+//   frame_cycles max=<n> budget=16000 within|OVER gate=11500 within|OVER
+// (the budget: 1 ms of the 10 ms frame; the gate: the measured worst frame plus a margin, so
+// that a change which slows the frame fails Firmware.WorstFrameWithin11500Cycles)
 //   encode_frame cycles=<n>
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -109,7 +111,8 @@ int main() {
   }
   put_str("frame_cycles max=");
   put_u32(worst);
-  put_str(worst <= 16000u ? " budget=16000 within\n" : " budget=16000 OVER\n");
+  put_str(worst <= 16000u ? " budget=16000 within" : " budget=16000 OVER");
+  put_str(worst <= 11500u ? " gate=11500 within\n" : " gate=11500 OVER\n");
 
   // Where the cycles go: each kernel of the pipeline once, on values from the last case.
   {

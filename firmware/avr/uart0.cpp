@@ -53,12 +53,25 @@ bool uart0_write(const uint8_t* data, uint16_t n) {
     SREG = sreg;
     return false;
   }
-  uint8_t head = g_tx_head;
-  for (uint16_t i = 0; i < n; ++i) {
-    g_tx[head] = data[i];
-    head = static_cast<uint8_t>(head + 1u);
+  // n < 256 here (the ring's free space): the copy in at most two pointer runs with a byte
+  // counter, up to the ring's end and from its start (7 cycles a byte; indexing the ring byte by
+  // byte took 16, about 650 cycles a FRAME).
+  const uint8_t head = g_tx_head;
+  const uint8_t total = static_cast<uint8_t>(n);
+  const uint16_t room = static_cast<uint16_t>(kUartTxSize - head);  // up to the ring's end
+  uint8_t first = n < room ? total : static_cast<uint8_t>(room);
+  uint8_t rest = static_cast<uint8_t>(total - first);
+  uint8_t* dst = g_tx + head;
+  while (first != 0) {
+    *dst++ = *data++;
+    --first;
   }
-  g_tx_head = head;
+  dst = g_tx;
+  while (rest != 0) {
+    *dst++ = *data++;
+    --rest;
+  }
+  g_tx_head = static_cast<uint8_t>(head + total);
   g_tx_started = true;
   UCSR0B |= _BV(UDRIE0);
   return true;
@@ -108,34 +121,39 @@ ISR(USART0_RX_vect) {
 }
 
 // Transmit: one byte from the ring into UDR0 per data-register-empty interrupt (7 400 a second
-// with FRAMEs at 100 Hz), TXC0 cleared with it (so uart0_tx_idle() sees the last byte leave);
-// an empty ring turns the interrupt off. In assembly, naked: it saves SREG and the four registers
-// it uses (avr-gcc's prologue also saves r0, r1 and RAMPZ: 73 cycles with the entry, 61 here).
-// The ring is 256 bytes indexed by the uint8 tail, so tail + 1 wraps by itself.
+// with FRAMEs at 100 Hz); an empty ring turns the interrupt off. TXC0 is cleared with the byte
+// that empties the ring, right after it enters UDR0 (from then on TXC0 can only be set by that
+// byte leaving, so uart0_tx_idle() sees the last byte leave even when a gap in a burst, the
+// interrupt held off longer than a byte, had set it). In assembly, naked: it saves SREG and the
+// three registers it uses (avr-gcc's prologue also saves r0, r1 and RAMPZ: 73 cycles with the
+// entry; 53 here, 61 with TXC0 cleared on every byte). The ring is 256 bytes indexed by the
+// uint8 tail, so tail + 1 wraps by itself, and the new tail is the low byte of the byte's
+// address minus lo8(ring - 1), modulo 256.
 ISR(USART0_UDRE_vect, ISR_NAKED) {
   __asm__ __volatile__(
       "push r24\n\t"
       "in r24, __SREG__\n\t"
       "push r24\n\t"
-      "push r25\n\t"
       "push r30\n\t"
       "push r31\n\t"
-      "lds r25, %[tail]\n\t"
+      "lds r30, %[tail]\n\t"
       "lds r24, %[head]\n\t"
-      "cp r25, r24\n\t"
+      "cp r30, r24\n\t"
       "breq 1f\n\t"
-      "lds r24, %[ucsra]\n\t"  // clear TXC0 (write 1), keep U2X0
-      "andi r24, %[u2x]\n\t"
-      "ori r24, %[txc]\n\t"
-      "sts %[ucsra], r24\n\t"
-      "mov r30, r25\n\t"
       "ldi r31, 0\n\t"
       "subi r30, lo8(-(%[ring]))\n\t"
       "sbci r31, hi8(-(%[ring]))\n\t"
       "ld r24, Z\n\t"
       "sts %[udr], r24\n\t"
-      "inc r25\n\t"
-      "sts %[tail], r25\n\t"
+      "subi r30, lo8(%[ring] - 1)\n\t"  // tail + 1
+      "sts %[tail], r30\n\t"
+      "lds r24, %[head]\n\t"
+      "cp r30, r24\n\t"
+      "brne 2f\n\t"
+      "lds r24, %[ucsra]\n\t"  // the ring's last byte: clear TXC0 (write 1), keep U2X0
+      "andi r24, %[u2x]\n\t"
+      "ori r24, %[txc]\n\t"
+      "sts %[ucsra], r24\n\t"
       "rjmp 2f\n\t"
       "1:\n\t"
       "lds r24, %[ucsrb]\n\t"  // nothing to send: interrupt off
@@ -144,7 +162,6 @@ ISR(USART0_UDRE_vect, ISR_NAKED) {
       "2:\n\t"
       "pop r31\n\t"
       "pop r30\n\t"
-      "pop r25\n\t"
       "pop r24\n\t"
       "out __SREG__, r24\n\t"
       "pop r24\n\t"

@@ -51,8 +51,9 @@
 // On the AVR (avr-g++ with the hardware multiplier) the kernels are the same integers computed
 // without avr-gcc's 64-bit library calls: products and sums in two uint32 words (dsp/fixed.hpp
 // fx::avr), rounding shifts and saturation on bytes, step 2's quotient by a long division in
-// assembly. The host compiles the *_generic twins; tests/avr/fixed_avr_check.cpp checks each AVR
-// kernel against its twin in simavr (docs/firmware_core.md).
+// assembly, step 5's sine by the unsigned steps of sin_q30_magnitudes. The host compiles the
+// *_generic twins; tests/avr/fixed_avr_check.cpp checks each AVR kernel against its twin in simavr
+// (docs/firmware_core.md).
 #ifndef HC_FIRMWARE_CORE_FRAME_PIPELINE_HPP
 #define HC_FIRMWARE_CORE_FRAME_PIPELINE_HPP
 
@@ -235,33 +236,36 @@ inline int32_t ratio_q29_generic(int32_t num, uint32_t den) {
 // division then brings down den's 30 bits one by one, the quotient bits entering the low end of
 // the same word as den's bits leave it: exactly floor(dividend / D), the generic path's q. In
 // assembly: the remainder stays below D < 2^21, so 2r + 1 and the compare need 3 bytes (about
-// 16 cycles a step; the C form of the same loop took 1,124 cycles a ratio). Inputs outside
-// |n| <= den < 2^20 take the generic path. Checked against ratio_q29_generic by
+// 12 to 15 cycles a step unrolled; the C form of the same loop took 1,124 cycles a ratio). Inputs
+// outside |n| <= den < 2^20 take the generic path. Checked against ratio_q29_generic by
 // tests/avr/fixed_avr_check.cpp in simavr.
+// Out of line, so that the fast path below needs no stack frame for the 64-bit division.
+__attribute__((noinline)) inline int32_t ratio_q29_fallback(int32_t num, uint32_t den) {
+  return ratio_q29_generic(num, den);
+}
 inline int32_t ratio_q29(int32_t num, uint32_t den) {
-  const uint32_t mag =
-      num < 0 ? static_cast<uint32_t>(-static_cast<int64_t>(num)) : static_cast<uint32_t>(num);
-  if (den == 0 || den >= (UINT32_C(1) << 20) || mag > den) return ratio_q29_generic(num, den);
+  const bool negative = num < 0;
+  const uint32_t mag = negative ? 0u - static_cast<uint32_t>(num) : static_cast<uint32_t>(num);
+  if (den == 0 || den >= (UINT32_C(1) << 20) || mag > den) return ratio_q29_fallback(num, den);
   const uint32_t d2 = den * 2u;
-  uint32_t rem = mag;     // bytes A..C used (< 2^22 at every step)
-  uint32_t w = den << 2;  // den's bit 29 at bit 31
-  uint8_t steps;
+  uint32_t rem = mag;    // bytes A..C used (< 2^22 at every step)
+  uint32_t w = d2 + d2;  // den's bit 29 at bit 31 (den << 2: a shift loop in avr-gcc)
+  // The 30 steps unrolled (no loop counter): 12 cycles a step when the remainder stays below
+  // D, 15 when D is subtracted.
   __asm__(
-      "ldi %[c], %[n]\n\t"
-      "1:\n\t"
+      ".rept %[n]\n\t"
       "lsl %A[w]\n\trol %B[w]\n\trol %C[w]\n\trol %D[w]\n\t"  // w <<= 1, its top bit
       "rol %A[r]\n\trol %B[r]\n\trol %C[r]\n\t"               // into rem << 1
       "cp %A[r], %A[d]\n\tcpc %B[r], %B[d]\n\tcpc %C[r], %C[d]\n\t"
-      "brlo 2f\n\t"
+      "brlo 1f\n\t"
       "sub %A[r], %A[d]\n\tsbc %B[r], %B[d]\n\tsbc %C[r], %C[d]\n\t"
       "inc %A[w]\n\t"  // quotient bit 1 (bit 0 is 0 after the shift)
-      "2:\n\t"
-      "dec %[c]\n\t"
-      "brne 1b"
-      : [w] "+r"(w), [r] "+r"(rem), [c] "=&d"(steps)
+      "1:\n\t"
+      ".endr"
+      : [w] "+r"(w), [r] "+r"(rem)
       : [d] "r"(d2), [n] "n"(kRatioFracBits + 1));
   const int32_t r = static_cast<int32_t>(w);  // den's bits are all out: w = q <= 2^29
-  return num < 0 ? -r : r;
+  return negative ? -r : r;
 }
 #else
 inline int32_t ratio_q29(int32_t num, uint32_t den) {
@@ -293,23 +297,91 @@ inline int32_t offset_um_generic(int64_t r_q29, int32_t z_um, bool* overflow) {
 }
 
 #if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+#define HC_FW_AVR_ALWAYS_INLINE inline __attribute__((always_inline))
+// floor((m u + bias) / 2^S), S = 29 or 30, for unsigned m of N bytes (its higher bytes not
+// read), u and bias of four; the product in the word pair, row by row (each row m_i u built in a
+// scratch word by MOVW and three adds, then added once), no sign correction. Requires the result to
+// fit uint32.
+template <uint8_t N, uint8_t S>
+HC_FW_AVR_ALWAYS_INLINE uint32_t umul_shr(uint32_t m, uint32_t u, uint32_t bias) {
+  uint32_t l = bias;
+  uint32_t h;
+  uint32_t t;
+  uint8_t z;
+  static_assert(N >= 1 && N <= 4, "umul_shr: 1..4 bytes");
+  static_assert(S == 29 || S == 30, "umul_shr: a shift of 29 or 30");
+  // clang-format off
+#define HC_FW_UMUL_HEAD "clr %[z]\n\tclr %A[h]\n\tclr %B[h]\n\tmovw %C[h], %A[h]\n\t"
+#define HC_FW_UMUL_TAIL \
+  "clr r1\n\t" \
+  ".rept %[sh]\n\tlsl %D[l]\n\trol %A[h]\n\trol %B[h]\n\trol %C[h]\n\trol %D[h]\n\t.endr"
+#define HC_FW_UMUL_OPS \
+  : [l] "+&r"(l), [h] "=&r"(h), [t] "=&r"(t), [z] "=&r"(z) : [m] "r"(m), [u] "r"(u), [sh] "n"(32 - S) : "r0"
+  if (N == 1) {
+    __asm__(HC_FW_UMUL_HEAD
+      // row 0: m_0 u, then into bytes 0..4
+      "mul %A[m], %A[u]\n\tmovw %A[t], r0\n\tmul %A[m], %C[u]\n\tmovw %C[t], r0\n\tmul %A[m], %B[u]\n\tadd %B[t], r0\n\tadc %C[t], r1\n\tadc %D[t], %[z]\n\tmul %A[m], %D[u]\n\tadd %D[t], r0\n\tadc r1, %[z]\n\t"
+      "add %A[l], %A[t]\n\tadc %B[l], %B[t]\n\tadc %C[l], %C[t]\n\tadc %D[l], %D[t]\n\tadc %A[h], r1\n\t"
+      HC_FW_UMUL_TAIL HC_FW_UMUL_OPS);
+  } else if (N == 2) {
+    __asm__(HC_FW_UMUL_HEAD
+      // row 0: m_0 u, then into bytes 0..5
+      "mul %A[m], %A[u]\n\tmovw %A[t], r0\n\tmul %A[m], %C[u]\n\tmovw %C[t], r0\n\tmul %A[m], %B[u]\n\tadd %B[t], r0\n\tadc %C[t], r1\n\tadc %D[t], %[z]\n\tmul %A[m], %D[u]\n\tadd %D[t], r0\n\tadc r1, %[z]\n\t"
+      "add %A[l], %A[t]\n\tadc %B[l], %B[t]\n\tadc %C[l], %C[t]\n\tadc %D[l], %D[t]\n\tadc %A[h], r1\n\tadc %B[h], %[z]\n\t"
+      // row 1: m_1 u, then into bytes 1..5
+      "mul %B[m], %A[u]\n\tmovw %A[t], r0\n\tmul %B[m], %C[u]\n\tmovw %C[t], r0\n\tmul %B[m], %B[u]\n\tadd %B[t], r0\n\tadc %C[t], r1\n\tadc %D[t], %[z]\n\tmul %B[m], %D[u]\n\tadd %D[t], r0\n\tadc r1, %[z]\n\t"
+      "add %B[l], %A[t]\n\tadc %C[l], %B[t]\n\tadc %D[l], %C[t]\n\tadc %A[h], %D[t]\n\tadc %B[h], r1\n\t"
+      HC_FW_UMUL_TAIL HC_FW_UMUL_OPS);
+  } else if (N == 3) {
+    __asm__(HC_FW_UMUL_HEAD
+      // row 0: m_0 u, then into bytes 0..6
+      "mul %A[m], %A[u]\n\tmovw %A[t], r0\n\tmul %A[m], %C[u]\n\tmovw %C[t], r0\n\tmul %A[m], %B[u]\n\tadd %B[t], r0\n\tadc %C[t], r1\n\tadc %D[t], %[z]\n\tmul %A[m], %D[u]\n\tadd %D[t], r0\n\tadc r1, %[z]\n\t"
+      "add %A[l], %A[t]\n\tadc %B[l], %B[t]\n\tadc %C[l], %C[t]\n\tadc %D[l], %D[t]\n\tadc %A[h], r1\n\tadc %B[h], %[z]\n\tadc %C[h], %[z]\n\t"
+      // row 1: m_1 u, then into bytes 1..6
+      "mul %B[m], %A[u]\n\tmovw %A[t], r0\n\tmul %B[m], %C[u]\n\tmovw %C[t], r0\n\tmul %B[m], %B[u]\n\tadd %B[t], r0\n\tadc %C[t], r1\n\tadc %D[t], %[z]\n\tmul %B[m], %D[u]\n\tadd %D[t], r0\n\tadc r1, %[z]\n\t"
+      "add %B[l], %A[t]\n\tadc %C[l], %B[t]\n\tadc %D[l], %C[t]\n\tadc %A[h], %D[t]\n\tadc %B[h], r1\n\tadc %C[h], %[z]\n\t"
+      // row 2: m_2 u, then into bytes 2..6
+      "mul %C[m], %A[u]\n\tmovw %A[t], r0\n\tmul %C[m], %C[u]\n\tmovw %C[t], r0\n\tmul %C[m], %B[u]\n\tadd %B[t], r0\n\tadc %C[t], r1\n\tadc %D[t], %[z]\n\tmul %C[m], %D[u]\n\tadd %D[t], r0\n\tadc r1, %[z]\n\t"
+      "add %C[l], %A[t]\n\tadc %D[l], %B[t]\n\tadc %A[h], %C[t]\n\tadc %B[h], %D[t]\n\tadc %C[h], r1\n\t"
+      HC_FW_UMUL_TAIL HC_FW_UMUL_OPS);
+  } else {
+    __asm__(HC_FW_UMUL_HEAD
+      // row 0: m_0 u, then into bytes 0..7
+      "mul %A[m], %A[u]\n\tmovw %A[t], r0\n\tmul %A[m], %C[u]\n\tmovw %C[t], r0\n\tmul %A[m], %B[u]\n\tadd %B[t], r0\n\tadc %C[t], r1\n\tadc %D[t], %[z]\n\tmul %A[m], %D[u]\n\tadd %D[t], r0\n\tadc r1, %[z]\n\t"
+      "add %A[l], %A[t]\n\tadc %B[l], %B[t]\n\tadc %C[l], %C[t]\n\tadc %D[l], %D[t]\n\tadc %A[h], r1\n\tadc %B[h], %[z]\n\tadc %C[h], %[z]\n\tadc %D[h], %[z]\n\t"
+      // row 1: m_1 u, then into bytes 1..7
+      "mul %B[m], %A[u]\n\tmovw %A[t], r0\n\tmul %B[m], %C[u]\n\tmovw %C[t], r0\n\tmul %B[m], %B[u]\n\tadd %B[t], r0\n\tadc %C[t], r1\n\tadc %D[t], %[z]\n\tmul %B[m], %D[u]\n\tadd %D[t], r0\n\tadc r1, %[z]\n\t"
+      "add %B[l], %A[t]\n\tadc %C[l], %B[t]\n\tadc %D[l], %C[t]\n\tadc %A[h], %D[t]\n\tadc %B[h], r1\n\tadc %C[h], %[z]\n\tadc %D[h], %[z]\n\t"
+      // row 2: m_2 u, then into bytes 2..7
+      "mul %C[m], %A[u]\n\tmovw %A[t], r0\n\tmul %C[m], %C[u]\n\tmovw %C[t], r0\n\tmul %C[m], %B[u]\n\tadd %B[t], r0\n\tadc %C[t], r1\n\tadc %D[t], %[z]\n\tmul %C[m], %D[u]\n\tadd %D[t], r0\n\tadc r1, %[z]\n\t"
+      "add %C[l], %A[t]\n\tadc %D[l], %B[t]\n\tadc %A[h], %C[t]\n\tadc %B[h], %D[t]\n\tadc %C[h], r1\n\tadc %D[h], %[z]\n\t"
+      // row 3: m_3 u, then into bytes 3..7
+      "mul %D[m], %A[u]\n\tmovw %A[t], r0\n\tmul %D[m], %C[u]\n\tmovw %C[t], r0\n\tmul %D[m], %B[u]\n\tadd %B[t], r0\n\tadc %C[t], r1\n\tadc %D[t], %[z]\n\tmul %D[m], %D[u]\n\tadd %D[t], r0\n\tadc r1, %[z]\n\t"
+      "add %D[l], %A[t]\n\tadc %A[h], %B[t]\n\tadc %B[h], %C[t]\n\tadc %C[h], %D[t]\n\tadc %D[h], r1\n\t"
+      HC_FW_UMUL_TAIL HC_FW_UMUL_OPS);
+  }
+#undef HC_FW_UMUL_HEAD
+#undef HC_FW_UMUL_TAIL
+#undef HC_FW_UMUL_OPS
+  // clang-format on
+  return h;  // bits S..S+31 of l + 2^32 h
+}
 // AVR: the same integers from the word-pair kernels of dsp/fixed.hpp (fx::avr): the products
 // and their sums stay in two uint32 words, and the rounding shifts are byte moves plus two or
 // three bit shifts (no int64 library call). Checked against the *_generic twins by
 // tests/avr/fixed_avr_check.cpp in simavr.
-inline int32_t square_q29(int32_t s) {
-  uint32_t lo;
-  uint32_t hi;
-  uint8_t top;
-  fx::avr::mul_words(s, s, &lo, &hi);
-  return static_cast<int32_t>(fx::avr::round_shr_words<kRatioFracBits>(lo, hi, &top));
+// S^2 = |S|^2: the unsigned product of the magnitude (|INT32_MIN| = 2^31 fits uint32), rounded
+// by its bias 2^28; the low 32 bits of the shift, as the generic cast keeps them.
+HC_FW_AVR_ALWAYS_INLINE int32_t square_q29(int32_t s) {
+  const uint32_t m = s < 0 ? 0u - static_cast<uint32_t>(s) : static_cast<uint32_t>(s);
+  return static_cast<int32_t>(umul_shr<4, 29>(m, m, UINT32_C(1) << 28));
 }
 
 // The sum starts at b 2^29 + 2^23 (the rounding constant of the shift by 24): b 2^29 has b's
 // bits 0..2 at bits 29..31 and b >> 3 (floor) in the high word; the four products are added
 // modulo 2^64 like the generic sum (which cannot overflow). r = bytes 3..7, sign-extended.
-inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi, int32_t s_phi2,
-                       int32_t s_psi2) {
+HC_FW_AVR_ALWAYS_INLINE int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi,
+                                        int32_t s_phi2, int32_t s_psi2) {
   union {
     uint32_t w;
     uint8_t b[4];
@@ -339,6 +411,11 @@ inline int64_t eq1_q29(const AxisCoeffs& a, int32_t s_phi, int32_t s_psi, int32_
 // shift by 29 is three bit shifts of bytes 3..8 (the bits above 68 collected in a tenth byte),
 // so v fits int32 exactly when those high bytes are 0 and the low word is <= 2^31 - 1 (or 2^31
 // for a negative v).
+// Out of line: inlined, its int64 library calls gave the fast path a stack frame.
+__attribute__((noinline)) inline int32_t offset_um_fallback(int64_t r_q29, int32_t z_um,
+                                                            bool* overflow) {
+  return offset_um_generic(r_q29, z_um, overflow);
+}
 inline int32_t offset_um(int64_t r_q29, int32_t z_um, bool* overflow) {
   union {
     int64_t v;
@@ -348,7 +425,7 @@ inline int32_t offset_um(int64_t r_q29, int32_t z_um, bool* overflow) {
   u.v = r_q29;
   const uint8_t sign = (u.b[4] & 0x80u) ? 0xFFu : 0x00u;
   if (z_um <= 0 || u.b[5] != sign || u.b[6] != sign || u.b[7] != sign) {
-    return offset_um_generic(r_q29, z_um, overflow);
+    return offset_um_fallback(r_q29, z_um, overflow);
   }
   uint32_t ml = u.w[0];  // |r| = mh 2^32 + ml, mh <= 0x80
   uint8_t mh = u.b[4];
@@ -446,33 +523,56 @@ inline int32_t sin_q30_generic(uint32_t turns) {
   return (quadrant & 2u) ? -s : s;
 }
 
-#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
-// AVR: static_cast<int32_t>(fx::shr_round(fx::mul32x32(a, b), 30)), the product in a word pair
-// and the rounding shift on its bytes 3..7. Inlined (an outlined call saves ten registers).
-inline __attribute__((always_inline)) int32_t mul_round_q30(int32_t a, int32_t b) {
-  uint32_t lo;
-  uint32_t hi;
-  uint8_t top;
-  fx::avr::mul_words(a, b, &lo, &hi);
-  return static_cast<int32_t>(fx::avr::round_shr_words<kTrigFracBits>(lo, hi, &top));
+// sin_q30_generic's Horner steps on magnitudes, the form the AVR kernel computes (below): every
+// step's sign is fixed by its constant, so each step is an unsigned product and a rounding bias,
+// floor((M u2 + bias) / 2^30), bias 2^29 after a positive p and 2^29 - 1 after a negative one.
+// Equal to sin_q30_generic for every one of the 2^32 inputs (checked once exhaustively;
+// FramePipelineTest.MagnitudeHornerEqualsSignedHorner on a dense sample).
+inline uint32_t sin_q30_step(uint32_t m, uint32_t u, uint32_t bias) {
+  return static_cast<uint32_t>((static_cast<uint64_t>(m) * u + bias) >> 30);
 }
-// The generic Horner steps, each product through mul_round_q30, the six steps as a loop over
-// their constants (one copy of the inlined multiply).
-static const int32_t kSinHornerQ30[6] = {INT32_C(-3864),      INT32_C(172272),
-                                         INT32_C(-5026995),   INT32_C(85569306),
-                                         INT32_C(-693598668), INT32_C(1686629713)};
-inline int32_t sin_q30(uint32_t turns) {
+inline int32_t sin_q30_magnitudes(uint32_t turns) {
   const uint32_t quadrant = turns >> 30;
   uint32_t frac = turns & UINT32_C(0x3FFFFFFF);
   if (quadrant & 1u) frac = UINT32_C(0x40000000) - frac;
-  const int32_t u = static_cast<int32_t>(frac);
-  const int32_t u2 = mul_round_q30(u, u);
-  int32_t p = INT32_C(61);
-  for (uint8_t k = 0; k < 6; ++k) p = kSinHornerQ30[k] + mul_round_q30(p, u2);
-  p = mul_round_q30(p, u);
-  if (p > kTrigOne) p = kTrigOne;
-  if (p < 0) p = 0;
-  return (quadrant & 2u) ? -p : p;
+  const uint32_t up = UINT32_C(1) << 29;
+  const uint32_t un = up - 1u;
+  const uint32_t u2 = sin_q30_step(frac, frac, up);
+  uint32_t m = UINT32_C(3864) - sin_q30_step(61u, u2, up);
+  m = UINT32_C(172272) - sin_q30_step(m, u2, un);
+  m = UINT32_C(5026995) - sin_q30_step(m, u2, up);
+  m = UINT32_C(85569306) - sin_q30_step(m, u2, un);
+  m = UINT32_C(693598668) - sin_q30_step(m, u2, up);
+  m = UINT32_C(1686629713) - sin_q30_step(m, u2, un);
+  uint32_t p = sin_q30_step(m, frac, up);
+  if (p > static_cast<uint32_t>(kTrigOne)) p = static_cast<uint32_t>(kTrigOne);
+  const int32_t v = static_cast<int32_t>(p);
+  return (quadrant & 2u) ? -v : v;
+}
+
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+// AVR: sin_q30_magnitudes with the products by umul_shr. The magnitudes fit 1, 2, 3, 3, 4, 4
+// and 4 bytes (61, 3864, 172272, 5026995, then < 2^31), so the early steps take 4, 8 and 12
+// byte products instead of 16, and no step needs a sign correction. Checked against
+// sin_q30_generic in simavr by tests/avr/fixed_avr_check.cpp (edges and random turns).
+inline int32_t sin_q30(uint32_t turns) {
+  // The quadrant's bits tested in the top byte (avr-gcc shifts by 30 or 6 in a loop).
+  const uint8_t top = static_cast<uint8_t>(turns >> 24);
+  uint32_t frac = turns & UINT32_C(0x3FFFFFFF);
+  if (top & 0x40u) frac = UINT32_C(0x40000000) - frac;
+  const uint32_t up = UINT32_C(1) << 29;  // bias after a positive p
+  const uint32_t un = up - 1u;            // after a negative one
+  const uint32_t u2 = umul_shr<4, 30>(frac, frac, up);
+  uint32_t m = UINT32_C(3864) - umul_shr<1, 30>(61u, u2, up);  // p < 0
+  m = UINT32_C(172272) - umul_shr<2, 30>(m, u2, un);           // p > 0
+  m = UINT32_C(5026995) - umul_shr<3, 30>(m, u2, up);          // p < 0
+  m = UINT32_C(85569306) - umul_shr<3, 30>(m, u2, un);         // p > 0
+  m = UINT32_C(693598668) - umul_shr<4, 30>(m, u2, up);        // p < 0
+  m = UINT32_C(1686629713) - umul_shr<4, 30>(m, u2, un);       // p > 0
+  uint32_t p = umul_shr<4, 30>(m, frac, up);
+  if (p > static_cast<uint32_t>(kTrigOne)) p = static_cast<uint32_t>(kTrigOne);
+  const int32_t v = static_cast<int32_t>(p);
+  return (top & 0x80u) ? -v : v;
 }
 #else
 inline int32_t sin_q30(uint32_t turns) {
@@ -484,14 +584,20 @@ inline int32_t cos_q30(uint32_t turns) {
   return sin_q30(turns + UINT32_C(0x40000000));
 }
 
-// The heading's cosine and sine, Q2.30: computed once per frame, shared by the carriers.
+// The heading's cosine and sine, Q2.30: computed once per frame, shared by the carriers. The
+// rows of R(psi) follow in memory for the AVR's dot products: (c, -s) gives x, (s, c) gives y.
 struct HeadingTrig {
-  int32_t c, s;
+  int32_t c, ns, s, c2;  // cos, -sin, sin, cos
+  void set(int32_t cos_value, int32_t sin_value) {
+    c = cos_value;
+    ns = -sin_value;  // |sin| <= 2^30: exact
+    s = sin_value;
+    c2 = cos_value;
+  }
 };
 inline HeadingTrig heading_trig(uint32_t heading_turns) {
   HeadingTrig t;
-  t.c = cos_q30(heading_turns);
-  t.s = sin_q30(heading_turns);
+  t.set(cos_q30(heading_turns), sin_q30(heading_turns));
   return t;
 }
 
@@ -508,27 +614,27 @@ inline void rotate_um_generic(int32_t xs, int32_t ys, const HeadingTrig& t, int3
 }
 
 #if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
-// AVR: sat32(shr_round(sum, 30)) of a word-pair sum (|sum| <= 2^62, so t = sum + 2^29 is
-// exact). t >> 30 fits int32 exactly when t's bits 61..63 (the top three of its byte 7) are
-// equal; otherwise it saturates toward t's sign and *overflow is set.
-inline int32_t round_sat_q30(uint32_t lo, uint32_t hi, bool* overflow) {
-  uint8_t top;
-  const uint32_t r = fx::avr::round_shr_words<kTrigFracBits>(lo, hi, &top);
+// AVR: each row's two products summed from 2^29 (the rounding constant of the shift by 30) by
+// one dot-product kernel over the row in memory, (c, -s) or (s, c), and (X_s, Y_s): t = sum +
+// 2^29 (|sum| <= 2^62: exact). t >> 30 fits int32 exactly when t's bits 61..63 (the top three
+// of its byte 7) are equal; otherwise it saturates toward t's sign and *overflow is set.
+inline int32_t rotate_row_q30(const int32_t* row, const int32_t* v, bool* overflow) {
+  uint32_t lo = UINT32_C(1) << 29;
+  uint32_t hi = 0;
+  fx::avr::mac_words_n(row, v, 2, &lo, &hi);
+  uint8_t top = static_cast<uint8_t>(hi >> 24);
+  __asm__(".rept 2\n\tlsl %D[l]\n\trol %A[h]\n\trol %B[h]\n\trol %C[h]\n\trol %D[h]\n\t.endr"
+          : [l] "+r"(lo), [h] "+r"(hi));
   const uint8_t t3 = static_cast<uint8_t>(top & 0xE0u);
-  if (t3 == 0 || t3 == 0xE0u) return static_cast<int32_t>(r);
+  if (t3 == 0 || t3 == 0xE0u) return static_cast<int32_t>(hi);
   *overflow = true;
   return (top & 0x80u) ? fx::kInt32Min : fx::kInt32Max;
 }
 inline void rotate_um(int32_t xs, int32_t ys, const HeadingTrig& t, int32_t* x, int32_t* y,
                       bool* overflow) {
-  uint32_t lo;
-  uint32_t hi;
-  fx::avr::mul_words(t.c, xs, &lo, &hi);
-  fx::avr::msc_words(t.s, ys, &lo, &hi);
-  *x = round_sat_q30(lo, hi, overflow);
-  fx::avr::mul_words(t.s, xs, &lo, &hi);
-  fx::avr::mac_words(t.c, ys, &lo, &hi);
-  *y = round_sat_q30(lo, hi, overflow);
+  const int32_t v[2] = {xs, ys};
+  *x = rotate_row_q30(&t.c, v, overflow);
+  *y = rotate_row_q30(&t.s, v, overflow);
 }
 #else
 inline void rotate_um(int32_t xs, int32_t ys, const HeadingTrig& t, int32_t* x, int32_t* y,
@@ -587,11 +693,20 @@ inline void process_carrier(const PipelineConfig& cfg, const FrameAccumulator& a
   const CarrierCalibration& cal = cfg.cal[carrier];
   const int32_t s_phi2 = square_q29(out.s_phi_q29);
   const int32_t s_psi2 = square_q29(out.s_psi_q29);
-  out.r_phi_q29 = eq1_q29(cal.phi, out.s_phi_q29, out.s_psi_q29, s_phi2, s_psi2);
-  out.r_psi_q29 = eq1_q29(cal.psi, out.s_phi_q29, out.s_psi_q29, s_phi2, s_psi2);
   bool overflow = false;
-  out.xs_um = offset_um(out.r_phi_q29, cfg.z_um, &overflow);
-  out.ys_um = offset_um(out.r_psi_q29, cfg.z_um, &overflow);
+  // The two axes in one loop: on the AVR one inlined copy of Eq. 1 and of the offset.
+  for (uint8_t k = 0; k < 2; ++k) {
+    const int64_t r =
+        eq1_q29(k == 0 ? cal.phi : cal.psi, out.s_phi_q29, out.s_psi_q29, s_phi2, s_psi2);
+    const int32_t offset = offset_um(r, cfg.z_um, &overflow);
+    if (k == 0) {
+      out.r_phi_q29 = r;
+      out.xs_um = offset;
+    } else {
+      out.r_psi_q29 = r;
+      out.ys_um = offset;
+    }
+  }
   rotate_um(out.xs_um, out.ys_um, heading, &out.x_um, &out.y_um, &overflow);
   if (overflow) flags |= kFlagOverflow;
   out.flags = flags;

@@ -364,11 +364,9 @@ void check_pipeline_kernels() {
       first_mismatch(&of, static_cast<uint32_t>(rr), static_cast<uint32_t>(z));
     // rotation: trig from the kernel, any int32 offsets (saturation included)
     fw::HeadingTrig tr;
-    tr.c = fw::cos_q30(turns);
-    tr.s = fw::sin_q30(turns);
+    tr.set(fw::cos_q30(turns), fw::sin_q30(turns));
     if (k % 13 == 0) {
-      tr.c = (k & 2) ? fw::kTrigOne : -fw::kTrigOne;
-      tr.s = (k & 4) ? fw::kTrigOne : -fw::kTrigOne;
+      tr.set((k & 2) ? fw::kTrigOne : -fw::kTrigOne, (k & 4) ? fw::kTrigOne : -fw::kTrigOne);
     }
     const int32_t xs = random_operand();
     const int32_t ys = random_operand();

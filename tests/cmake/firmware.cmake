@@ -67,7 +67,7 @@ set_tests_properties(Firmware.HexWritten PROPERTIES LABELS unit FIXTURES_REQUIRE
                      PASS_REGULAR_EXPRESSION "^:[0-9A-F]+")
 
 # The frame-processing benchmark runs to completion in simavr and reports its cycle counts (the
-# 16,000-cycle budget itself: Firmware.WorstFrameWithin16000Cycles, tests/cmake/fwperf.cmake).
+# cycle gate itself: Firmware.WorstFrameWithin11500Cycles, tests/cmake/fwperf.cmake).
 find_program(HC_TEST_SIMAVR simavr)
 if(HC_TEST_SIMAVR)
   add_test(NAME Firmware.FrameCyclesBenchRunsInSimavr

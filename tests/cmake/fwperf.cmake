@@ -24,16 +24,16 @@ if(HC_SIMAVR_FWPERF)
                        FAIL_REGULAR_EXPRESSION "first mismatch|mismatches=[1-9]")
 endif()
 
-# Issue 5's frame budget as a check a user can rely on: the firmware build's benchmark ELF
+# The frame's cycle gate as a check a user can rely on: the firmware build's benchmark ELF
 # (firmware/frame_cycles_bench.cpp: fw::process_frame of two carriers, full calibrations, eight
 # frames and headings chosen for the slow paths, interrupts off) in simavr; the test fails when
-# the worst frame takes more than 16,000 cycles (1 ms of the 10 ms frame), the bench then
-# printing "budget=16000 OVER".
+# the worst frame takes more than 11,500 cycles (the measured worst frame plus about 5 %; the
+# budget is 16,000, 1 ms of the 10 ms frame), the bench then printing "gate=11500 OVER".
 if(HC_SIMAVR_FWPERF AND DEFINED HC_FIRMWARE_BENCH_ELF)
-  add_test(NAME Firmware.WorstFrameWithin16000Cycles
+  add_test(NAME Firmware.WorstFrameWithin11500Cycles
            COMMAND timeout 60 ${HC_SIMAVR_FWPERF} -m atmega2560 -f 16000000 ${HC_FIRMWARE_BENCH_ELF})
-  set_tests_properties(Firmware.WorstFrameWithin16000Cycles PROPERTIES LABELS unit TIMEOUT 90
+  set_tests_properties(Firmware.WorstFrameWithin11500Cycles PROPERTIES LABELS unit TIMEOUT 90
                        FIXTURES_REQUIRED firmware_elf
-                       PASS_REGULAR_EXPRESSION "frame_cycles max=[0-9]+ budget=16000 within"
-                       FAIL_REGULAR_EXPRESSION "budget=16000 OVER")
+                       PASS_REGULAR_EXPRESSION "frame_cycles max=[0-9]+ budget=16000 within gate=11500 within"
+                       FAIL_REGULAR_EXPRESSION "OVER")
 endif()

@@ -249,6 +249,24 @@ TEST(FramePipelineTest, SineWithinFourLsbOfQ30) {
   EXPECT_LE(worst, 4);
 }
 
+TEST(FramePipelineTest, MagnitudeHornerEqualsSignedHorner) {
+  // The AVR sine's algorithm (unsigned steps with a sign-dependent rounding bias) against the
+  // signed Horner of the contract: every 4099th input and the neighbourhood of each quadrant
+  // edge (the exhaustive 2^32 run was done once; this keeps the identity under test).
+  uint64_t mismatches = 0;
+  for (uint64_t t = 0; t < (UINT64_C(1) << 32); t += 4099u) {
+    const uint32_t turns = static_cast<uint32_t>(t);
+    if (sin_q30_magnitudes(turns) != sin_q30_generic(turns)) ++mismatches;
+  }
+  for (uint32_t q = 0; q < 4; ++q) {
+    for (int32_t d = -300; d <= 300; ++d) {
+      const uint32_t turns = (q << 30) + static_cast<uint32_t>(d);
+      if (sin_q30_magnitudes(turns) != sin_q30_generic(turns)) ++mismatches;
+    }
+  }
+  EXPECT_EQ(mismatches, 0u);
+}
+
 TEST(FramePipelineTest, MatchesDoubleTwinWithinStatedBounds) {
   // Bounds, from the contract: S is rounded once (<= 0.5 LSB Q29; the twin's double error is
   // ~1e-16). X_s, Y_s: the Q29 rounding of S, S^2 and r (<= (sum|a| + 1) LSB of r, i.e. < 1e-6

@@ -410,7 +410,7 @@ int main(int argc, char** argv) {
                 100.0 * static_cast<double>(g_vector_cycles[i]) / static_cast<double>(lc));
   }
   // Total CPU load: every interrupt handler plus the main loop's per-frame work outside them
-  // (the budget: 25 %, docs/performance.md).
+  // (the budget: 25 %, docs/performance.md; the gate: the measured load plus a margin).
   const double send_load = 100.0 * static_cast<double>(g_send_cycles) / static_cast<double>(lc);
   std::printf(
       "live: CPU load %.1f %% = interrupt handlers %.1f %% + send_frame outside them %.1f %% "
@@ -418,7 +418,7 @@ int main(int argc, char** argv) {
       isr_load + send_load, isr_load, send_load, static_cast<unsigned long long>(g_send_calls),
       g_send_calls ? static_cast<double>(g_send_cycles) / static_cast<double>(g_send_calls) : 0.0);
   check(g_send_addr != 0 && g_send_calls >= 99, "live: BoardApp::send_frame found and timed");
-  check(isr_load + send_load <= 25.0, "live: total CPU load within the 25 % budget");
+  check(isr_load + send_load <= 19.5, "live: total CPU load within the 19.5 % gate");
   check(live >= 99 && live <= 101 && codes_ok,
         "live: 100 frames/s of the injected millivolts' codes");
   check(min_d >= 9990 && max_d <= 10010, "live: frame period 10 ms +- 10 us");
