@@ -9,6 +9,8 @@ packages=(
   # libraries
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libeigen3-dev libfftw3-dev libserialport-dev
+  # the float peer of the chain benchmark (bench/liquid_chain_bench.cpp)
+  libliquid-dev
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libssl-dev
   # AVR firmware and the virtual board
   gcc-avr avr-libc avrdude simavr libsimavr-dev libsimavrparts1 libelf-dev
