@@ -768,13 +768,44 @@ double frame_period_s(const std::vector<SensorFrame>& frames) {
   return d[d.size() / 2];
 }
 
+std::vector<double> frame_centres_s(const std::vector<SensorFrame>& frames) {
+  const double half = frame_period_s(frames) / 2;
+  std::vector<double> t(frames.size());
+  for (size_t i = 0; i < frames.size(); ++i) t[i] = frames[i].t_s - half;
+  if (frames.size() < 3) return t;
+  // Least squares of t_s on frame_index, about their means (no cancellation).
+  double mi = 0, mt = 0;
+  for (const auto& f : frames) {
+    mi += f.frame_index;
+    mt += f.t_s;
+  }
+  const double n = static_cast<double>(frames.size());
+  mi /= n;
+  mt /= n;
+  double sii = 0, sit = 0;
+  for (const auto& f : frames) {
+    sii += (f.frame_index - mi) * (f.frame_index - mi);
+    sit += (f.frame_index - mi) * (f.t_s - mt);
+  }
+  if (!(sii > 0)) return t;
+  const double b = sit / sii;
+  std::vector<double> line(frames.size());
+  for (size_t i = 0; i < frames.size(); ++i) {
+    line[i] = mt + b * (frames[i].frame_index - mi);
+    if (std::abs(line[i] - frames[i].t_s) > 50e-6) return t;
+  }
+  for (size_t i = 0; i < frames.size(); ++i) t[i] = line[i] - half;
+  return t;
+}
+
 SensorMotion sensor_motion(const std::vector<SensorFrame>& frames, int k, const LedPosition& led,
                            double latency_s) {
   SensorMotion s;
-  const double half = frame_period_s(frames) / 2 + latency_s;
-  for (const auto& f : frames) {
+  const std::vector<double> tc = frame_centres_s(frames);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const SensorFrame& f = frames[i];
     if (f.flags[static_cast<size_t>(k)] != 0) continue;
-    s.t_s.push_back(f.t_s - half);
+    s.t_s.push_back(tc[i] - latency_s);
     s.x_m.push_back(led.x_m + 1e-6 * f.x_um[static_cast<size_t>(k)]);
     s.y_m.push_back(led.y_m + 1e-6 * f.y_um[static_cast<size_t>(k)]);
   }
@@ -803,7 +834,7 @@ CalInput calibration_input_from_mocap(const std::vector<SensorFrame>& frames,
   CalInput in;
   in.kind = "recording+mocap";
   in.rows = frames.size();
-  const double half = frame_period_s(frames) / 2;
+  const std::vector<double> tc = frame_centres_s(frames);
   double z_sum = 0;
   size_t z_n = 0;
   if (no_pose) *no_pose = {0, 0};
@@ -812,13 +843,14 @@ CalInput calibration_input_from_mocap(const std::vector<SensorFrame>& frames,
     if (!led) continue;
     CalData d;
     d.carrier = k;
-    for (const auto& f : frames) {
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const SensorFrame& f = frames[i];
       const size_t ku = static_cast<size_t>(k);
       if (f.flags[ku] != 0) {
         ++d.excluded;
         continue;
       }
-      const auto p = mocap_pose_at(mocap, a.mocap_time(f.t_s - half), max_gap_s);
+      const auto p = mocap_pose_at(mocap, a.mocap_time(tc[i]), max_gap_s);
       if (!p) {
         if (no_pose) ++(*no_pose)[ku];
         continue;
@@ -854,9 +886,10 @@ Track mocap_analysis_track(const std::vector<SensorFrame>& frames, const MocapTr
   t.name = "carrier" + std::to_string(k);
   t.carrier = k;
   t.dt_s = frame_period_s(frames);
-  const double half = t.dt_s / 2;
+  const std::vector<double> tc = frame_centres_s(frames);
   const size_t ku = static_cast<size_t>(k);
-  for (const auto& f : frames) {
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const SensorFrame& f = frames[i];
     ++t.samples;
     if (f.flags[ku] != 0) {
       ++t.excluded;
@@ -864,14 +897,14 @@ Track mocap_analysis_track(const std::vector<SensorFrame>& frames, const MocapTr
         if ((f.flags[ku] >> b) & 1u) ++t.excluded_by[flag_name(b)];
       continue;
     }
-    const auto p = mocap_pose_at(mocap, a.mocap_time(f.t_s - half), max_gap_s);
+    const auto p = mocap_pose_at(mocap, a.mocap_time(tc[i]), max_gap_s);
     if (!p) {
       ++t.excluded;
       ++t.excluded_by["no-mocap"];
       continue;
     }
     t.index.push_back(f.frame_index);
-    t.t_s.push_back(f.t_s - half);
+    t.t_s.push_back(tc[i]);
     t.x_m.push_back(led.x_m + 1e-6 * f.x_um[ku]);
     t.y_m.push_back(led.y_m + 1e-6 * f.y_um[ku]);
     t.x_ref_m.push_back(p->x_m);

@@ -137,8 +137,14 @@ struct LedPosition {
 };
 using LedPositions = std::array<std::optional<LedPosition>, 2>;
 
-// The frame period (median step of t_s) and each frame's centre, t_s - period / 2.
+// The frame period (median step of t_s).
 double frame_period_s(const std::vector<SensorFrame>& frames);
+// Each frame's centre on the board's clock: t_s - period / 2, with t_s taken from the straight
+// line t_s = a + b frame_index fitted to the frames (least squares) when every frame lies within
+// 50 us of it: the board's frames are on its crystal's grid, and the microsecond timestamp's
+// rounding (its phase differs from run to run) is noise that would otherwise move the results'
+// last digits. A board restart or a clock jump (a frame off the line) keeps the raw t_s.
+std::vector<double> frame_centres_s(const std::vector<SensorFrame>& frames);
 
 // The motion of carrier k (usable frames: flags 0): world positions led + (x_um, y_um) at the
 // frame centres minus the sensor's latency (its estimates trail the motion by latency_s), so the
