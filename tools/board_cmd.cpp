@@ -31,8 +31,6 @@ hil::BoardLinkOptions link_options(const BoardOpts& o) {
       std::fprintf(stderr,
                    "board: note: the virtual board's EEPROM starts erased and is not kept "
                    "(give --eeprom FILE to keep it, like a real board's)\n");
-  } else if (!o.eeprom.empty()) {
-    throw std::invalid_argument("--eeprom is for --vboard (a real board keeps its own EEPROM)");
   }
   return bo;
 }
@@ -168,8 +166,7 @@ const CommandRegistrar kBoard(67, [](CLI::App& app) {
   auto add = [&](const char* name, const char* help) {
     CLI::App* c = sub->add_subcommand(name, help);
     add_board_options(c, o->port, o->vboard_elf);
-    c->add_option("--eeprom", o->eeprom,
-                  "virtual board: its EEPROM kept in this file across runs (created if missing)");
+    add_eeprom_option(c, o->eeprom);
     c->callback([c, which] {
       require_one_board(c);
       *which = c->get_name();

@@ -39,6 +39,13 @@ inline void add_board_options(CLI::App* sub, std::string& port, std::string& vbo
   p->excludes(v);
   v->excludes(p);
 }
+// After add_board_options: --eeprom FILE, the virtual board's EEPROM kept in a file across runs
+// like a real board's (created if missing; hil/vboard.hpp); only with --vboard.
+inline void add_eeprom_option(CLI::App* sub, std::string& eeprom_file) {
+  sub->add_option("--eeprom", eeprom_file,
+                  "virtual board: its EEPROM kept in this file across runs (created if missing)")
+      ->needs(sub->get_option("--vboard"));
+}
 // Call from the subcommand's callback: exactly one board was given.
 inline void require_one_board(const CLI::App* sub) {
   if (sub->count("--port") + sub->count("--vboard") != 1)

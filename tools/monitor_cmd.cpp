@@ -65,10 +65,6 @@ int run_monitor(const MonitorOpts& o) {
     throw std::invalid_argument("--seconds: a duration in seconds > 0 (or 0: until Ctrl-C)");
   if (o.http_port < 0 || o.http_port > 65535)
     throw std::invalid_argument("--http-port " + std::to_string(o.http_port) + ": 0..65535");
-  if (!o.drive.empty() && o.vboard_elf.empty())
-    throw std::invalid_argument("--drive drives the virtual board's pins: give --vboard FW.elf");
-  if (!o.eeprom.empty() && o.vboard_elf.empty())
-    throw std::invalid_argument("--eeprom is for --vboard (a real board keeps its own EEPROM)");
   if (!std::filesystem::is_directory(o.record_dir))
     throw std::invalid_argument("--record-dir " + o.record_dir + ": not a folder");
 
@@ -202,10 +198,11 @@ const CommandRegistrar kMonitor(68, [](CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "monitor", "a board in live mode on a local web page and a terminal line (docs/monitor.md)");
   add_board_options(sub, o->port, o->vboard_elf);
-  sub->add_option("--eeprom", o->eeprom, "virtual board: its EEPROM kept in this file");
+  add_eeprom_option(sub, o->eeprom);
   sub->add_option("--drive", o->drive,
                   "virtual board: drive its ADC and lock pins with this vector set's lock-in "
-                  "outputs (played once)");
+                  "outputs (played once)")
+      ->needs(sub->get_option("--vboard"));
   sub->add_option("--http-port", o->http_port, "port on 127.0.0.1 (default 8350; 0: any free)");
   sub->add_flag("--no-web", o->no_web, "no web page: the one-line terminal status only");
   sub->add_flag("--status-line", o->status_line, "the terminal status line beside the web page");

@@ -36,7 +36,7 @@ extern "C" void on_record_signal(int) {
 }
 
 struct RecordOpts {
-  std::string port, vboard_elf, out, drive;
+  std::string port, vboard_elf, eeprom, out, drive;
   double seconds = 0;  // 0: until Ctrl-C
   double silence_s = 1.0;
   bool quiet = false;
@@ -156,6 +156,7 @@ int run_record(const RecordOpts& o) {
   hil::BoardLinkOptions bo;
   bo.port = o.port;
   bo.vboard_elf = o.vboard_elf;
+  bo.eeprom_file = o.eeprom;
   // Live mode: frames at the board's 100 Hz, as on a real Mega; driven, the injection is on the
   // emulated clock and the board runs as fast as the host can.
   bo.realtime = !drive;
@@ -269,6 +270,7 @@ const CommandRegistrar kRecord(65, [](CLI::App& app) {
       "record a board in live mode: every FRAME as it arrives, flushed line by line "
       "(docs/recording.md)");
   add_board_options(sub, o->port, o->vboard_elf);
+  add_eeprom_option(sub, o->eeprom);
   sub->add_option("--drive", o->drive,
                   "--vboard: the vector set whose lock-in voltages and lock lines drive the ADC "
                   "pins; the recording is then checked against the host core and the set's "

@@ -30,7 +30,7 @@ struct VBoardOpts {
   std::string bootloader_hex;
   std::vector<std::string> adc;
   double seconds = 0.0;
-  std::string link;
+  std::string link, eeprom;
   bool reset_on_open = false;
   bool wait_for_client = false;
   int simavr_log = 2;
@@ -64,6 +64,7 @@ int run_vboard(const VBoardOpts& o) {
   if (o.reset_on_open) c.reset_on_open = true;
   c.wait_for_client = o.wait_for_client;
   c.link_path = o.link;
+  c.eeprom_file = o.eeprom;
   for (const auto& a : o.adc) c.adc_schedule.push_back(parse_adc(a));  // cycle 0: from reset on
   hil::VBoard board(c);
 
@@ -122,6 +123,8 @@ const CommandRegistrar reg(80, [](CLI::App& app) {
   c->add_option("--seconds", o->seconds, "stop after this many wall-clock seconds (0 = Ctrl-C)")
       ->check(NumberIn(0, 1e9));
   c->add_option("--link", o->link, "also make a symlink to the pty at this path");
+  c->add_option("--eeprom", o->eeprom,
+                "keep the EEPROM in this file across runs (created if missing; written at exit)");
   c->add_flag("--reset-on-open", o->reset_on_open,
               "reset the AVR whenever a client opens the pty (a Mega's DTR reset)");
   c->add_flag("--wait-for-client", o->wait_for_client,

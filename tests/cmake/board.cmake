@@ -42,3 +42,40 @@ if(HC_BUILD_UNIT_TESTS AND TARGET hc_hil AND HC_FIRMWARE_ELF AND HC_CHROMIUM AND
 elseif(HC_BUILD_UNIT_TESTS AND TARGET hc_hil)
   message(STATUS "monitor browser test: needs chromium and chromium-driver (tools/setup.sh)")
 endif()
+
+# Bad input and a missing board: the exit codes docs/board.md and docs/monitor.md give, each with
+# a message, nothing written (label cli, under a second each).
+if(TARGET hc_hil AND HC_FIRMWARE_ELF)
+  set(HC_BOARD_CLI ${CMAKE_CURRENT_BINARY_DIR}/board_runs/cli)
+  set(HC_EXPECT_EXIT ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.sh)
+  add_test(NAME cli.board.pull_from_a_board_on_its_defaults_is_exit_4_nothing_written
+           COMMAND ${HC_EXPECT_EXIT} 4 --no-path ${HC_BOARD_CLI}/pulled.json --
+                   $<TARGET_FILE:hypercube> board pull --vboard ${HC_FIRMWARE_ELF}
+                   -o ${HC_BOARD_CLI}/pulled.json)
+  add_test(NAME cli.board.push_of_a_missing_calibration_file_is_exit_2
+           COMMAND ${HC_EXPECT_EXIT} 2 -- $<TARGET_FILE:hypercube> board push
+                   ${HC_BOARD_CLI}/no_such_cal.json --vboard ${HC_FIRMWARE_ELF})
+  add_test(NAME cli.board.status_of_a_missing_port_is_exit_5_naming_it
+           COMMAND ${HC_EXPECT_EXIT} 5 -- $<TARGET_FILE:hypercube> board status
+                   --port /dev/ttyHC_NO_SUCH_PORT)
+  add_test(NAME cli.board.eeprom_file_without_the_virtual_board_is_refused
+           COMMAND ${HC_EXPECT_EXIT} 2 -- $<TARGET_FILE:hypercube> board status
+                   --port /dev/ttyHC_NO_SUCH_PORT --eeprom ${HC_BOARD_CLI}/ee.bin)
+  add_test(NAME cli.monitor.drive_without_the_virtual_board_is_refused
+           COMMAND ${HC_EXPECT_EXIT} 2 -- $<TARGET_FILE:hypercube> monitor
+                   --port /dev/ttyHC_NO_SUCH_PORT --drive ${PROJECT_SOURCE_DIR}/vectors/sets/xy_table)
+  set_tests_properties(cli.board.pull_from_a_board_on_its_defaults_is_exit_4_nothing_written
+                       cli.board.push_of_a_missing_calibration_file_is_exit_2
+                       cli.board.status_of_a_missing_port_is_exit_5_naming_it
+                       cli.board.eeprom_file_without_the_virtual_board_is_refused
+                       cli.monitor.drive_without_the_virtual_board_is_refused
+                       PROPERTIES LABELS cli TIMEOUT 60)
+endif()
+
+# The terminal status mode: one line a second off a terminal, the board clock's 100.0 Hz.
+if(TARGET hc_hil AND HC_FIRMWARE_ELF)
+  add_test(NAME hil.monitor.terminal_status_line_reads_100hz
+           COMMAND hypercube monitor --vboard ${HC_FIRMWARE_ELF} --no-web --seconds 1.5)
+  set_tests_properties(hil.monitor.terminal_status_line_reads_100hz PROPERTIES LABELS hil
+                       TIMEOUT 60 PASS_REGULAR_EXPRESSION "frame [0-9]+  100\\.0 Hz  period 10\\.000 ms")
+endif()
