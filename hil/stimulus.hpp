@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "firmware/core/protocol.hpp"
+#include "sim/firmware_setup.hpp"
 #include "sim/frames.hpp"
 #include "sim/vector_set.hpp"
 

@@ -43,7 +43,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/frames.hpp"
+#include "sim/firmware_setup.hpp"
 #include "sim/vector_set.hpp"
 
 namespace hc::sim {

@@ -20,10 +20,10 @@
 // 9, 14, ...). Contiguous blocks, because the residuals are autocorrelated (the paper's Fig. 14):
 // held-out points interleaved one by one with training points would be nearly training points.
 //
-// Pure apart from load_calibration_file (reads one file). Errors: CalibrationError (bad input: the
-// message names the file, line, column or JSON field, what is wrong and what to do) and its
-// subclass CalibrationFitError (input readable but not fittable or not representable by the
-// firmware: too few points, rank-deficient, Q7.24 overflow).
+// Pure. The calibration file it writes (JSON, load, apply) is sim/calibration_file.hpp. Errors:
+// CalibrationError (bad input: the message names the file, line, column or JSON field, what is
+// wrong and what to do) and its subclass CalibrationFitError (input readable but not fittable or
+// not representable by the firmware: too few points, rank-deficient, Q7.24 overflow).
 #ifndef HC_SIM_CALIBRATE_HPP
 #define HC_SIM_CALIBRATE_HPP
 
@@ -31,13 +31,12 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
-#include <nlohmann/json.hpp>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "firmware/core/frame_pipeline.hpp"
+#include "sim/calibration_file.hpp"
 #include "sim/eq1_fit.hpp"
 
 namespace hc::vec {
@@ -46,18 +45,6 @@ class VectorSet;
 
 namespace hc::sim {
 
-class CalibrationError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-// The input was read, but the fit cannot be made or used (`hypercube calibrate` exits 1).
-class CalibrationFitError : public CalibrationError {
- public:
-  using CalibrationError::CalibrationError;
-};
-
-static const int kCalibrationFormatVersion = 1;
-static const char* const kCalibrationFormat = "hypercube-calibration";
 // A fit needs at least this many usable points (training part) per carrier.
 static const size_t kMinCalibrationPoints = 10;
 // ... whose reference positions span at least this much (metres) along each sensor-frame axis: a
@@ -115,11 +102,6 @@ CalSplit holdout_split(size_t n, double fraction, size_t block_points = 50);
 // Error statistics of a calibration on points idx (metres). sigma_* are sample standard
 // deviations (n - 1) of the X and Y errors, rms = sqrt(mean e^2), e the Euclidean error.
 // Figures are NaN when points == 0 (sigma_* also when points == 1).
-struct ErrorStats {
-  size_t points = 0;
-  double mean_m = 0, sigma_x_m = 0, sigma_y_m = 0, rms_m = 0, max_m = 0;
-  double bias_x_m = 0, bias_y_m = 0;  // mean X and Y errors
-};
 ErrorStats error_stats(const Eq1Coeffs& c, const std::vector<CalPoint>& pts,
                        const std::vector<size_t>& idx);
 // The same statistics of given errors (estimate minus reference per axis, metres).
@@ -150,52 +132,10 @@ struct FitResult {
 FitResult fit_mean_euclidean(const std::vector<CalPoint>& pts, const std::vector<size_t>& idx,
                              const FitOptions& o = FitOptions());
 
-// One carrier of a calibration file.
-struct CarrierCalibrationFit {
-  int carrier = 0;
-  Eq1Coeffs coeffs;              // double
-  fw::CarrierCalibration q24{};  // est::coeff_raw_q24 of coeffs (the firmware's Q7.24)
-  std::string method = "irls-mean-euclidean";
-  int iterations = 0;
-  bool converged = false;
-  size_t excluded = 0;
-  ErrorStats train, held_out;        // of coeffs
-  ErrorStats ls_train, ls_held_out;  // of the least-squares start, for comparison
-};
-
-struct CalibrationFile {
-  int format_version = kCalibrationFormatVersion;
-  nlohmann::json source = nlohmann::json::object();  // input kind, path, counts, options
-  int32_t z_um = 0;
-  std::vector<CarrierCalibrationFit> carriers;  // ascending carrier, no duplicates
-};
-
-// Q7.24 of one carrier's coefficients; throws CalibrationFitError naming the coefficient
-// ("carrier 0 phi a2 = 300.5 does not fit Q7.24 [-128, 128)") when fw::check_coefficients
-// refuses it.
-fw::CarrierCalibration coeffs_to_q24(const Eq1Coeffs& c, int carrier);
-
 // The whole procedure for one carrier: split, fit on the training part, statistics on both,
 // Q7.24 conversion and fw::check_config with z_um (CalibrationFitError if refused).
 CarrierCalibrationFit calibrate_carrier(const CalData& d, int32_t z_um, double holdout_fraction,
                                         size_t block_points, const FitOptions& o = FitOptions());
-
-// The calibration file's JSON (docs/calibration.md) and back. from_json validates everything
-// load_calibration_file lists; `where` prefixes its messages.
-nlohmann::json calibration_to_json(const CalibrationFile& f);
-CalibrationFile calibration_from_json(const nlohmann::json& j, const std::string& where);
-
-// Reads and validates a calibration file. Throws CalibrationError: unreadable, not JSON, wrong
-// "format", format_version other than 1 (naming both), a missing or mistyped field (named by its
-// path, e.g. carriers[0].psi.a3), non-finite coefficients, q24 not equal to the rounding of the
-// doubles, Q7.24 overflow, carrier out of range or repeated, or a configuration fw::check_config
-// refuses with the file's z_um.
-CalibrationFile load_calibration_file(const std::string& path);
-
-// Sets cfg.cal[k] (the Q7.24 coefficients) for each carrier the file has; the other carriers,
-// z_um and the thresholds are left as they are. Throws CalibrationError if fw::check_config then
-// refuses the configuration (e.g. cfg.z_um far larger than the file's).
-void apply_calibration(const CalibrationFile& f, fw::PipelineConfig& cfg);
 
 }  // namespace hc::sim
 

@@ -1,7 +1,7 @@
 // The golden `frames` stream of a vector set: the firmware core (firmware/core/frame_pipeline.hpp)
-// run on the set's ADC codes, one row per 100 Hz frame, and the firmware configuration it ran
-// with (the manifest's "firmware" object). Generation, `verify`, `calibrate`, `analyze` and the
-// HIL harness all compute or read frames through this file, so they cannot disagree on a layout.
+// run on the set's ADC codes, one row per 100 Hz frame (the configuration it runs with is
+// sim/firmware_setup.hpp). Generation, `verify`, `calibrate`, `analyze` and the HIL harness all
+// compute or read frames through this file, so they cannot disagree on a layout.
 //
 // frames.csv columns (docs/vectors.md):
 //   frame, heading_turns                         inputs: heading given to Eq. 19 (Q0.32 turns,
@@ -18,46 +18,17 @@
 #define HC_SIM_FRAMES_HPP
 
 #include <cstdint>
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "dsp/chain.hpp"
 #include "firmware/core/frame_pipeline.hpp"
-#include "sim/vector_set.hpp"
+
+namespace hc::vec {
+class Table;
+}
 
 namespace hc::sim {
-
-struct Scenario;
-
-// What the firmware core runs with for one set, and what relates its output to the world.
-struct FirmwareSetup {
-  fw::PipelineConfig config;
-  // World position (um) of each carrier's LED: the firmware's (x, y) is the sensor's position
-  // relative to the LED (sensor - LED, world axes after Eq. 19), so the sensor's world position
-  // is led_xy_um[k] + (x, y).
-  int64_t led_xy_um[kNumCarriers][2] = {{0, 0}, {0, 0}};
-  std::string calibration_source;  // "geometric (cosine, 20 deg)" or the calibration file's path
-};
-
-// The scenario's [firmware] section made concrete (docs/scenarios.md): the calibration
-// (geometric or from a calibration file), Z, thresholds. Throws ScenarioError for a
-// configuration the firmware would refuse (fw::check_config), naming the reason.
-FirmwareSetup firmware_setup(const Scenario& s);
-
-// The sensor's Z that firmware.z_m defaults from (docs/scenarios.md, [firmware]): the
-// trajectory's center_m, or a waypoint path's own z_m. Throws ScenarioError for a waypoint path
-// whose Z varies (by more than 1 um): then the scenario must give firmware.z_m.
-double path_z_m(const Scenario& s);
-
-// Manifest "firmware" object and back (exact: every field is an integer or a string). from_json
-// throws vec::VectorSetError naming `where` and the field.
-nlohmann::json firmware_setup_to_json(const FirmwareSetup& f);
-FirmwareSetup firmware_setup_from_json(const nlohmann::json& j, const std::string& where);
-
-// Heading (microradians, truth.csv) to the firmware's Q0.32 turns: round(urad 2^32 / (2 pi 1e6))
-// modulo 2^32 (one IEEE double product: identical on every platform).
-uint32_t heading_turns_from_urad(int64_t heading_urad);
 
 // The firmware's lock input for a frame (the c<k>_locked column): the PLL was locked over the
 // whole frame, i.e. at the end of the previous frame and at the end of this one. The frame in

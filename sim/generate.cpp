@@ -8,6 +8,7 @@
 
 #include "dsp/chain.hpp"
 #include "sim/chain_json.hpp"
+#include "sim/firmware_setup.hpp"
 #include "sim/frames.hpp"
 #include "sim/vector_set.hpp"
 #include "sim/world.hpp"

@@ -1,5 +1,6 @@
 #include "sim/optics.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 

@@ -8,7 +8,7 @@
 #ifndef HC_SIM_OPTICS_HPP
 #define HC_SIM_OPTICS_HPP
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 #include <array>
 
 namespace hc::sim {

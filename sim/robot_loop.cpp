@@ -7,6 +7,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "sim/firmware_setup.hpp"
 #include "sim/frames.hpp"
 #include "sim/world.hpp"
 

@@ -9,7 +9,6 @@
 #include <sstream>
 
 #include "dsp/prng.hpp"
-#include "sim/frames.hpp"
 #include "sim/input_file.hpp"
 #include "sim/toml_reader.hpp"
 
@@ -661,6 +660,36 @@ double absent_carrier_hz(double first_hz) {
     if (std::fabs(f - first_hz) >= 2000.0) return f;
   }
   return 11000.0;  // not reached: the three candidates are 6 kHz apart
+}
+
+double path_z_m(const Scenario& s) {
+  const TrajectoryParams& t = s.world.trajectory;
+  if (t.kind != TrajectoryKind::Waypoints || t.waypoints.empty()) return t.center.z();
+  // A waypoint path gives its own Z (center_m does not apply to it). The firmware knows one
+  // height: a path whose Z varies needs firmware.z_m, the height the firmware is to assume.
+  double lo = t.waypoints.front()[3], hi = lo;
+  for (const auto& w : t.waypoints) {
+    lo = std::min(lo, w[3]);
+    hi = std::max(hi, w[3]);
+  }
+  if (hi - lo > 1e-6) {
+    throw ScenarioError(s.name + ": the waypoints' z_m varies from " + std::to_string(lo) + " to " +
+                        std::to_string(hi) +
+                        " m but the firmware assumes one known height: give firmware.z_m "
+                        "(the LED's height above the sensor the firmware is to use)");
+  }
+  return lo;
+}
+
+FirmwareSetup firmware_setup(const Scenario& s) {
+  const FirmwareParams& p = s.firmware;
+  const double z_m = std::isnan(p.z_m) ? s.world.led[0].position.z() - path_z_m(s) : p.z_m;
+  double led_xy_m[fw::kCarriers][2];
+  for (int k = 0; k < fw::kCarriers; ++k) {
+    led_xy_m[k][0] = s.world.led[k].position.x();
+    led_xy_m[k][1] = s.world.led[k].position.y();
+  }
+  return make_firmware_setup(p, z_m, led_xy_m, s.name);
 }
 
 ChainParams chain_params(const Scenario& s) {

@@ -10,22 +10,11 @@
 #include <vector>
 
 #include "dsp/chain.hpp"
+#include "sim/firmware_setup.hpp"
 #include "sim/scenario_error.hpp"
 #include "sim/world.hpp"
 
 namespace hc::sim {
-
-// The [firmware] section: how the firmware core (firmware/core/frame_pipeline.hpp) is configured
-// for the set's golden frames (sim/frames.hpp makes it a fw::PipelineConfig).
-struct FirmwareParams {
-  double z_m = std::numeric_limits<double>::quiet_NaN();  // NaN: LED 0's height above the path
-  std::string calibration = "geometric";  // "geometric" or a calibration file (as written)
-  std::string calibration_path;           // the file, resolved against the scenario's folder
-  double geometric_half_angle_deg = 20;   // extent of the geometric fit
-  uint16_t min_sum = 100;
-  uint16_t sat_code = 1023;
-  uint8_t expected_count = 10;  // 0: not checked; default: the ADC schedule's per-channel count
-};
 
 // The [accuracy] section: what a HIL run (hypercube hil) holds the set's positions to. Recorded
 // in the manifest's "accuracy" object only when a budget is given.
@@ -56,6 +45,16 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
                         const std::vector<std::string>& overrides = {});
 // Reads and parses a file. Throws ScenarioError (also for a missing or unreadable file).
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// The scenario's [firmware] section made concrete (docs/scenarios.md): the calibration
+// (geometric or from a calibration file), Z, thresholds. Throws ScenarioError for a
+// configuration the firmware would refuse (fw::check_config), naming the reason.
+FirmwareSetup firmware_setup(const Scenario& s);
+
+// The sensor's Z that firmware.z_m defaults from (docs/scenarios.md, [firmware]): the
+// trajectory's center_m, or a waypoint path's own z_m. Throws ScenarioError for a waypoint path
+// whose Z varies (by more than 1 um): then the scenario must give firmware.z_m.
+double path_z_m(const Scenario& s);
 
 // The chain parameters a scenario implies: s.chain with the LED carriers (nominal and actual
 // frequencies), ambient disturbers, dark current and seeds filled in from the world.

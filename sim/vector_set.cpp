@@ -16,7 +16,7 @@
 #include "dsp/synthesis.hpp"
 #include "dsp/units.hpp"
 #include "sim/chain_json.hpp"
-#include "sim/frames.hpp"
+#include "sim/firmware_setup.hpp"
 #include "sim/input_file.hpp"
 
 namespace hc::vec {

@@ -1,5 +1,6 @@
 #include "sim/world.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cerrno>
 #include <charconv>

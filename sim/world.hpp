@@ -1,12 +1,13 @@
 // The world a HyperCube sensor sits in: LEDs, the sensor and its pose over time, ambient light.
 // It turns a scenario into what the bit-exact chain consumes: one SynthesisPoint (per photodiode
 // and carrier, the LED-on photocurrent; per photodiode, the ambient DC) every millisecond, plus
-// the ground truth at the 100 Hz frame rate. Floating point (stimulus generation, docs/architecture.md): its
-// integer output is stored in the vector set, so verification never re-runs it.
+// the ground truth at the 100 Hz frame rate. Floating point (stimulus generation,
+// docs/architecture.md): its integer output is stored in the vector set, so verification never
+// re-runs it.
 #ifndef HC_SIM_WORLD_HPP
 #define HC_SIM_WORLD_HPP
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <string>

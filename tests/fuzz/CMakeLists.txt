@@ -7,8 +7,8 @@
 file(GLOB HC_FUZZ_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/dsp/*.cpp)
 list(FILTER HC_FUZZ_LIB_SOURCES EXCLUDE REGEX "_ref\\.cpp$")
 list(APPEND HC_FUZZ_LIB_SOURCES ${PROJECT_SOURCE_DIR}/dsp/estimator_ref.cpp)
-foreach(f scenario toml_reader vector_set world optics frames calibrate eq1_fit input_file
-          chain_json)
+foreach(f scenario toml_reader vector_set world optics frames firmware_setup calibration_file
+          eq1_fit input_file chain_json)
   list(APPEND HC_FUZZ_LIB_SOURCES ${PROJECT_SOURCE_DIR}/sim/${f}.cpp)
 endforeach()
 set(HC_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g -O1)

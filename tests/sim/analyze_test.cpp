@@ -11,6 +11,7 @@
 #include <numbers>
 #include <random>
 
+#include "sim/frames.hpp"
 #include "sim/generate.hpp"
 #include "sim/scenario.hpp"
 #include "sim/vector_set.hpp"
