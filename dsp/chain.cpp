@@ -19,6 +19,8 @@ ChainParams with_carriers(double f0, double f1) {
   return p;
 }
 
+}  // namespace
+
 BandpassParams bandpass_for(const ChainParams& p, int c) {
   BandpassParams b = p.bandpass;
   b.f0_hz = p.nominal_hz[c];
@@ -30,8 +32,6 @@ PllParams pll_for(const ChainParams& p, int c) {
   q.carrier_hz = p.nominal_hz[c];
   return q;
 }
-
-}  // namespace
 
 ChainParams ChainParams::xy_table() {
   return with_carriers(11000.0, 17000.0);

@@ -37,8 +37,8 @@ inline int channel_of(int carrier, int pd) {
 struct ChainParams {
   SynthesisParams synth;       // LED carriers, ambient, noise
   TiaParams tia;               // one per photodiode, identical
-  BandpassParams bandpass;     // q, gain, rails; f0 is each LED's nominal carrier
-  PllParams pll;               // loop design; carrier_hz is each LED's nominal carrier
+  BandpassParams bandpass;     // q, gain, rails; f0 per carrier: bandpass_for
+  PllParams pll;               // loop design; carrier_hz per carrier: pll_for
   LockinParams lockin;         // one per photodiode and carrier, identical
   AdcParams adc;               // the one converter
   AdcScheduleParams schedule;  // its multiplexer schedule
@@ -88,6 +88,13 @@ static const char* const kChainBlockNames[kChainBlocks] = {"synthesis", "tia",  
 
 // p with its derived fields filled in: the synthesis's thermal-noise Rf is the TIA's Rf.
 ChainParams resolved(const ChainParams& p);
+
+// The per-carrier rule: carrier c's band-pass is centred on, and its PLL tuned to, the LED's
+// nominal carrier nominal_hz[c]; everything else comes from p.bandpass and p.pll, whose own
+// f0_hz and carrier_hz are not used and keep the blocks' defaults (a vector set's manifest
+// records them so, docs/vectors.md).
+BandpassParams bandpass_for(const ChainParams& p, int c);
+PllParams pll_for(const ChainParams& p, int c);
 
 class Chain {
  public:

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <limits>
 #include <set>
+#include <sstream>
 #include <vector>
 
 namespace hc {
@@ -270,6 +271,17 @@ AdcScheduleParams read_schedule(const json& j, const std::string& path) {
   return p;
 }
 
+// A field the per-carrier rule does not use must hold its block's default.
+void check_unused_default(double v, double def, const std::string& path) {
+  if (v == def) return;
+  std::ostringstream m;
+  m.precision(17);
+  m << path << " = " << v << ": each carrier's band-pass and PLL are tuned to its nominal_hz "
+    << "(dsp/chain.hpp bandpass_for, pll_for), so this field is not used and must hold its "
+    << "default " << def << " (docs/vectors.md, manifest.json: chain)";
+  throw vec::VectorSetError(m.str());
+}
+
 ChainParams read_chain(const json& j, const std::string& path) {
   Obj o(j, path);
   ChainParams p;
@@ -286,6 +298,10 @@ ChainParams read_chain(const json& j, const std::string& path) {
   }
   p.trace_decimation = o.u32("trace_decimation");
   o.done();
+  // The per-carrier rule (dsp/chain.hpp bandpass_for, pll_for) tunes each carrier to
+  // nominal_hz; a manifest claiming another shared centre frequency would be silently ignored.
+  check_unused_default(p.bandpass.f0_hz, BandpassParams{}.f0_hz, o.path("bandpass") + ".f0_hz");
+  check_unused_default(p.pll.carrier_hz, PllParams{}.carrier_hz, o.path("pll") + ".carrier_hz");
   return p;
 }
 
@@ -483,12 +499,8 @@ json chain_coeffs_json(const ChainParams& params) {
 
   json bp = json::array(), pll = json::array();
   for (int c = 0; c < kNumCarriers; ++c) {
-    BandpassParams b = p.bandpass;
-    b.f0_hz = p.nominal_hz[c];
-    bp.push_back(biquad_json(Bandpass(b).coeffs()));
-    PllParams q = p.pll;
-    q.carrier_hz = p.nominal_hz[c];
-    const Pll loop(q);
+    bp.push_back(biquad_json(Bandpass(bandpass_for(p, c)).coeffs()));
+    const Pll loop(pll_for(p, c));
     const PllCoeffs& k = loop.coeffs();
     pll.push_back({{"w0", k.w0},
                    {"dw", k.dw},

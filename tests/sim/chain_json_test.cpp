@@ -252,6 +252,28 @@ void expect_integers_only(const json& j, const std::string& path) {
   }
 }
 
+TEST(ChainJsonTest, SharedCentreFrequenciesTheCarrierRuleOverridesMustKeepTheirDefault) {
+  // Carrier c's band-pass and PLL are tuned to nominal_hz[c] (bandpass_for, pll_for): a manifest
+  // claiming another shared f0_hz or carrier_hz would be silently ignored, so it is refused.
+  const ChainParams p = ChainParams::xy_table();
+  EXPECT_EQ(bandpass_for(p, 0).f0_hz, 11000.0);
+  EXPECT_EQ(pll_for(p, 1).carrier_hz, 17000.0);
+  EXPECT_EQ(bandpass_for(p, 1).q, p.bandpass.q);
+  json j = chain_params_to_json(p);
+  EXPECT_EQ(error_of([&] { chain_params_from_json(j, "manifest.chain"); }), "");
+  j["bandpass"]["f0_hz"] = 17000.0;
+  EXPECT_EQ(error_of([&] { chain_params_from_json(j, "manifest.chain"); }),
+            "manifest.chain.bandpass.f0_hz = 17000: each carrier's band-pass and PLL are tuned to "
+            "its nominal_hz (dsp/chain.hpp bandpass_for, pll_for), so this field is not used and "
+            "must hold its default 11000 (docs/vectors.md, manifest.json: chain)");
+  j = chain_params_to_json(p);
+  j["pll"]["carrier_hz"] = 5000.0;
+  EXPECT_NE(error_of([&] {
+              chain_params_from_json(j, "manifest.chain");
+            }).find("manifest.chain.pll.carrier_hz = 5000: "),
+            std::string::npos);
+}
+
 TEST(ChainJsonTest, CoefficientsAreTheBlocksIntegerDesign) {
   const ChainParams p = ChainParams::robot();
   const json c = chain_coeffs_json(p);
