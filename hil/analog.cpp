@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "firmware/core/schedule.hpp"
+#include "hil/frame_compare.hpp"
 #include "sim/frames.hpp"
 
 namespace hc::hil {
@@ -55,11 +56,6 @@ struct Slotting {
     return true;
   }
 };
-
-void add_divergence(SetResult& r, uint32_t frame, const std::string& field, int64_t expected,
-                    int64_t got) {
-  if (r.divergences.size() < 20) r.divergences.push_back(Divergence{frame, field, expected, got});
-}
 
 }  // namespace
 
@@ -208,56 +204,371 @@ AnalogSchedule analog_schedule(const std::string& set_name, const p::DeviceConfi
   return s;
 }
 
-void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& r,
-                const AnalogProgress& progress, const AnalogOptions& options) {
+namespace {
+
+// One set in analog mode, step by step: configure() the board, arm() the injection, collect()
+// the frames, then assign_trace() and compare() what came back. The checks and the verdict are
+// the harness's evaluate() (analog_evaluate below).
+class AnalogRun {
+ public:
   using clock = std::chrono::steady_clock;
-  r.name = st.name;
-  r.dir = st.dir;
-  r.mode = HilMode::Analog;
-  r.port = session.port();
-  r.complete = false;
-  const auto wall0 = clock::now();
 
-  AnalogSchedule sched;
-  {
-    vec::Table lockin, adc, pll;
-    nlohmann::json manifest;
-    try {
-      const vec::VectorSet set(st.dir);
-      lockin = set.load("lockin");
-      adc = set.load("adc");
-      pll = set.load("pll");
-      manifest = set.manifest();
-    } catch (const vec::VectorSetError& e) {
-      throw AnalogError(st.dir +
-                        ": analog mode needs lockin.csv, adc.csv and pll.csv: " + e.what());
+  AnalogRun(VBoard& board, Session& session, const Stimulus& st, SetResult& r,
+            const AnalogProgress& progress, const AnalogOptions& options)
+      : board_(board), session_(session), st_(st), r_(r), progress_(progress), options_(options) {}
+
+  // The schedule from the set's streams, and SET_CONFIG: the set's calibration and map, the
+  // heading fixed or from HEADING messages.
+  void configure() {
+    r_.name = st_.name;
+    r_.dir = st_.dir;
+    r_.mode = HilMode::Analog;
+    r_.port = session_.port();
+    r_.complete = false;
+    wall0_ = clock::now();
+    {
+      vec::Table lockin, adc, pll;
+      nlohmann::json manifest;
+      try {
+        const vec::VectorSet set(st_.dir);
+        lockin = set.load("lockin");
+        adc = set.load("adc");
+        pll = set.load("pll");
+        manifest = set.manifest();
+      } catch (const vec::VectorSetError& e) {
+        throw AnalogError(st_.dir +
+                          ": analog mode needs lockin.csv, adc.csv and pll.csv: " + e.what());
+      }
+      sched_ = analog_schedule(st_.dir, st_.config, st_.setup, lockin, adc, pll, st_.golden,
+                               manifest, options_, board_.config().avcc_mv);
     }
-    sched = analog_schedule(st.dir, st.config, st.setup, lockin, adc, pll, st.golden, manifest,
-                            options, board.config().avcc_mv);
+    n_frames_ = sched_.frames;
+    p::DeviceConfig cfg = st_.config;
+    cfg.heading_source = sched_.heading_fixed ? p::kHeadingFixed : p::kHeadingFromHost;
+    cfg.heading_fixed_turns = sched_.heading_fixed ? sched_.heading_turns[0] : 0;
+    cfg.boot_mode = p::kModeIdle;
+    session_.set_mode(p::kModeIdle, false);
+    session_.set_config(cfg);
   }
-  const uint32_t n_frames = sched.frames;
 
-  // 1. Configure: the set's calibration and map, the heading fixed or from HEADING messages.
-  p::DeviceConfig cfg = st.config;
-  cfg.heading_source = sched.heading_fixed ? p::kHeadingFixed : p::kHeadingFromHost;
-  cfg.heading_fixed_turns = sched.heading_fixed ? sched.heading_turns[0] : 0;
-  cfg.boot_mode = p::kModeIdle;
-  session.set_mode(p::kModeIdle, false);
-  session.set_config(cfg);
+  // The injection armed on the Timer1 start, the trace on, the first heading (and hold) in
+  // place, SET_MODE live.
+  void arm() {
+    board_.set_adc_trace(false);
+    (void)board_.drain_adc_trace();
+    dropped0_ = board_.adc_trace_dropped();
+    board_.schedule_at_trigger(kTimer1StartTrigger, sched_.adc, sched_.pins);
+    if (!sched_.heading_fixed) session_.send_heading(sched_.heading_turns[0]);
+    board_.set_adc_trace(true);
+    hold_ = !sched_.heading_fixed && options_.hold_for_heading;
+    holds0_ = board_.hold_count();
+    if (hold_) board_.hold_after_trigger(heading_deadline(1));
+    cycle_at_start_ = board_.cycles();
+    session_.set_mode(p::kModeLive, true);
+  }
 
-  // 2. Arm the injection on the Timer1 start, trace on, live.
-  board.set_adc_trace(false);
-  (void)board.drain_adc_trace();
-  const uint64_t dropped0 = board.adc_trace_dropped();
-  board.schedule_at_trigger(kTimer1StartTrigger, sched.adc, sched.pins);
-  if (!sched.heading_fixed) session.send_heading(sched.heading_turns[0]);
-  board.set_adc_trace(true);
+  // Frames 0..n_frames-1 (HEADING of frame n+1 as soon as frame n is in), then SET_MODE idle,
+  // the ADC trace and the board's STATUS.
+  void collect() {
+    const double emulated_s =
+        static_cast<double>(n_frames_) * sched_.frame_cycles / board_.frequency_hz();
+    const auto timeout = std::chrono::milliseconds(
+        options_.timeout_ms ? options_.timeout_ms
+                            : static_cast<uint32_t>(30000 + 2000 * emulated_s));
+    const auto deadline = clock::now() + timeout;
+    while (got_.size() < n_frames_ && clock::now() < deadline &&
+           !(options_.should_stop && options_.should_stop())) {
+      auto m = session_.receive(std::chrono::milliseconds(200));
+      if (!m) {
+        if (!board_.running()) break;
+        // Held with no FRAME coming: the one that would move the hold on was lost. Send the
+        // next heading anyway (counted), so the run goes on.
+        if (hold_ && board_.held()) {
+          ++holds_forced_;
+          advance(hold_frame_);
+        }
+        continue;
+      }
+      if (m->type != p::msg::kFrame) continue;
+      p::FrameMsg f{};
+      if (!p::parse_frame(m->payload.data(), static_cast<uint16_t>(m->payload.size()), &f))
+        continue;
+      if (f.frame_index >= n_frames_ || got_.count(f.frame_index)) {
+        ++frames_other_;
+        continue;
+      }
+      got_[f.frame_index] = {f, m->host_time_s};
+      if (options_.on_frame) options_.on_frame(f, m->host_time_s);
+      if (hold_)
+        advance(f.frame_index + 1);
+      else if (!sched_.heading_fixed && f.frame_index + 1 < n_frames_)
+        session_.send_heading(sched_.heading_turns[f.frame_index + 1]);
+      if (progress_) progress_(static_cast<uint32_t>(got_.size()), n_frames_);
+    }
+    board_.release_hold();  // before SET_MODE idle: a held board could not answer it
+    session_.set_mode(p::kModeIdle, false);
+    holds_ = board_.hold_count() - holds0_;
+    board_.set_adc_trace(false);
+    trace_ = board_.drain_adc_trace();
+    trace_dropped_ = board_.adc_trace_dropped() - dropped0_;
+    try {
+      r_.link.board_status = session_.get_status();
+    } catch (const SessionError&) {
+      // The status is informative; a link failure here is reported by the counters.
+    }
+    trigger_ = board_.trigger_cycle();
+    r_.timing.wall_s = std::chrono::duration<double>(clock::now() - wall0_).count();
+    r_.link.host = session_.counters();
+  }
+
+  // Each traced read to its conversion (by the slot interrupt that read it), and the codes
+  // against the injected millivolts.
+  void assign_trace() {
+    AnalogResult& a = r_.analog;
+    a = AnalogResult{};
+    a.ran = true;
+    const size_t n_conv = static_cast<size_t>(n_frames_) * kPerFrame;
+    traced_.assign(n_conv, -1);
+    if (trigger_ && *trigger_ >= cycle_at_start_) {
+      const Slotting sl{*trigger_, sched_.lead_cycles, fw::kSlotCycles};
+      for (size_t t = 0; t < trace_.size(); ++t) {
+        uint32_t frame = 0;
+        uint8_t index = 0;
+        if (trace_[t].cycle < *trigger_ || !sl.conversion_of(trace_[t].cycle, &frame, &index)) {
+          ++unassigned_;
+          continue;
+        }
+        if (frame >= n_frames_) continue;  // after the set's part: the board ran on until idle
+        const size_t c = static_cast<size_t>(frame) * kPerFrame + index;
+        if (traced_[c] >= 0) {
+          ++duplicates_;
+          continue;
+        }
+        traced_[c] = static_cast<int>(t);
+      }
+    }
+    // Where the reads fell: cycles after the compare match of the slot that read them, and how
+    // long after its injection each conversion was read.
+    for (size_t c = 0; c < n_conv; ++c) {
+      if (traced_[c] < 0) continue;
+      const AnalogConversion& sc = sched_.conversions[c];
+      const AdcRead& rd = trace_[static_cast<size_t>(traced_[c])];
+      ++a.conversions;
+      const uint64_t rel = rd.cycle - *trigger_;
+      const uint64_t slot_start =
+          sched_.lead_cycles +
+          (rel + fw::kSlotCycles / 2 - sched_.lead_cycles) / fw::kSlotCycles * fw::kSlotCycles;
+      read_lat_min_ = std::min(read_lat_min_, rel - slot_start);
+      read_lat_max_ = std::max(read_lat_max_, rel - slot_start);
+      if (rel >= sc.cycle) {
+        lead_min_ = std::min(lead_min_, rel - sc.cycle);
+        lead_max_ = std::max(lead_max_, rel - sc.cycle);
+      }
+      if (rd.input != sc.input) ++wrong_input_;
+      if (rd.millivolts != sc.mv) ++misaligned_;
+      if (rd.code == simavr_adc_code(sc.mv, sched_.vref_mv)) ++a.codes_equal_simavr_model;
+      const uint16_t dev = device_adc_code(sc.mv, sched_.vref_mv);
+      if (rd.code == dev) ++a.codes_equal_device_model;
+      a.max_abs_diff_device_lsb =
+          std::max(a.max_abs_diff_device_lsb, std::abs(int{rd.code} - int{dev}));
+      if (rd.code == sc.golden) ++equal_golden_;
+      max_golden_diff_ = std::max(max_golden_diff_, std::abs(int{rd.code} - int{sc.golden}));
+    }
+    a.codes_ok = a.conversions == n_conv && a.codes_equal_simavr_model == a.conversions &&
+                 misaligned_ == 0 && wrong_input_ == 0 && duplicates_ == 0;
+  }
+
+  // The board's frames against the host core on the traced codes (bit-exact), and against the
+  // golden frame (the set's ADC model: exact only with source GoldenCode).
+  void compare() {
+    r_.records.clear();
+    r_.divergences.clear();
+    r_.frames_compared = r_.frames_exact = r_.frames_mismatched = 0;
+    for (uint32_t n = 0; n < n_frames_; ++n) {
+      FrameRecord rec;
+      rec.frame_index = sched_.first_frame + n;
+      const auto it = got_.find(n);
+      if (it == got_.end()) {
+        rec.lost_reason = board_.running() ? "timeout" : "board stopped";
+        r_.records.push_back(rec);
+        continue;
+      }
+      rec.received = true;
+      rec.board = it->second.first;
+      rec.host_arrival_s = it->second.second;
+      const p::FrameMsg& bf = rec.board;
+      if (bf.heading_turns == sched_.heading_turns[n]) ++heading_as_set_;
+      std::vector<ChainConversion> conv;
+      conv.reserve(kPerFrame);
+      for (uint32_t i = 0; i < kPerFrame; ++i) {
+        const size_t c = static_cast<size_t>(n) * kPerFrame + i;
+        if (traced_[c] < 0) break;
+        const AnalogConversion& sc = sched_.conversions[c];
+        conv.push_back(ChainConversion{sc.sample, sc.channel,
+                                       trace_[static_cast<size_t>(traced_[c])].code, sc.v_q27});
+      }
+      ++r_.frames_compared;
+      if (conv.size() != kPerFrame) {
+        ++incomplete_;
+        r_.records.push_back(rec);
+        ++r_.frames_mismatched;
+        add_divergences(r_, {Divergence{rec.frame_index, "traced_conversions", kPerFrame,
+                                        static_cast<int64_t>(conv.size())}});
+        continue;
+      }
+      bool locked[fw::kCarriers];
+      for (int k = 0; k < fw::kCarriers; ++k) locked[k] = (sched_.lock_bits[n] >> k) & 1u;
+      // The heading the board used (FRAME.heading_turns): with HEADING messages a late one is a
+      // host timing matter, counted apart (heading_as_set), not a wrong bit of the live path.
+      const std::vector<int64_t> row =
+          sim::frame_row(st_.setup.config, rec.frame_index, conv, locked, bf.heading_turns);
+      const std::vector<Divergence> d = compare_frame(rec.frame_index, row, bf);
+      rec.exact = d.empty();
+      add_divergences(r_, d);
+      if (rec.exact)
+        ++r_.frames_exact;
+      else
+        ++r_.frames_mismatched;
+      if (compare_frame(rec.frame_index, st_.golden, rec.frame_index, bf).empty())
+        ++equal_golden_frames_;
+      r_.records.push_back(rec);
+    }
+    r_.analog.frames_compared = r_.frames_compared;
+    r_.analog.frames_exact_vs_traced_codes = r_.frames_exact;
+    // No SAMPLES in analog mode: the frames expected stand for the blocks sent.
+    r_.link.blocks_sent = n_frames_;
+    const uint32_t received = static_cast<uint32_t>(got_.size());
+    if (received < n_frames_ && r_.link.failure.empty())
+      r_.link.failure = std::to_string(n_frames_ - received) + " of " + std::to_string(n_frames_) +
+                        " live frames did not arrive";
+    if (!trigger_ && r_.link.failure.empty())
+      r_.link.failure = "the Timer1 start never came (SET_MODE live not executed?)";
+    notes();
+    r_.complete = true;
+  }
+
+ private:
   // Heading deadline of live frame n: its close (the slot-0 compare after it) minus 3 ms.
-  const bool hold = !sched.heading_fixed && options.hold_for_heading;
-  auto heading_deadline = [&](uint32_t n) {
-    return sched.lead_cycles + static_cast<uint64_t>(n + 1) * sched.frame_cycles -
-           sched.frame_cycles * 3u / 10u;
-  };
+  uint64_t heading_deadline(uint32_t n) const {
+    return sched_.lead_cycles + static_cast<uint64_t>(n + 1) * sched_.frame_cycles -
+           sched_.frame_cycles * 3u / 10u;
+  }
+  // The hold sits at the deadline of frame hold_frame_, whose heading is not sent yet (heading
+  // 0 goes before SET_MODE). advance(k): send the headings up to frame k, move the hold on.
+  void advance(uint32_t up_to) {
+    while (hold_frame_ <= up_to && hold_frame_ < n_frames_)
+      session_.send_heading(sched_.heading_turns[hold_frame_++]);
+    if (hold_frame_ < n_frames_)
+      board_.hold_after_trigger(heading_deadline(hold_frame_));
+    else
+      board_.release_hold();
+  }
+
+  void notes() {
+    const AnalogResult& a = r_.analog;
+    const size_t n_conv = static_cast<size_t>(n_frames_) * kPerFrame;
+    std::ostringstream note;
+    note << "analog: set frames " << sched_.first_frame << ".."
+         << sched_.first_frame + n_frames_ - 1 << " injected as "
+         << (options_.source == AnalogSource::GoldenCode ? "simavr_mv_for_code(adc.csv code)"
+                                                         : "lockin.csv v_q27 rounded to whole mV")
+         << " on the Timer1 start; " << a.conversions << " of " << n_conv << " conversions traced, "
+         << a.codes_equal_simavr_model << " equal simavr's transfer floor(mV*1023/Vref), "
+         << a.codes_equal_device_model << " the device's floor(mV*1024/Vref) (max "
+         << a.max_abs_diff_device_lsb << " LSB off), " << equal_golden_
+         << " the set's adc.csv (max " << max_golden_diff_ << " LSB off); " << r_.frames_exact
+         << " of " << r_.frames_compared << " board frames bit-exact against the host core on the "
+         << "traced codes, " << equal_golden_frames_ << " equal to the golden frame";
+    if (a.conversions)
+      note << "; reads " << read_lat_min_ << ".." << read_lat_max_
+           << " cycles after their slot's start (trigger + " << sched_.lead_cycles << " + 2000 k), "
+           << lead_min_ << ".." << lead_max_ << " cycles after the injection";
+    r_.analog.note = note.str();
+    r_.notes.push_back(r_.analog.note);
+    if (!trigger_)
+      r_.notes.push_back("analog: the Timer1 start never came (SET_MODE live not executed?)");
+    if (misaligned_)
+      r_.notes.push_back("analog: " + std::to_string(misaligned_) +
+                         " conversions read another millivolt level than the one injected for "
+                         "them (injection not aligned with the slot grid)");
+    if (wrong_input_)
+      r_.notes.push_back("analog: " + std::to_string(wrong_input_) +
+                         " conversions were read from another ADC input than the channel map's");
+    if (unassigned_ || duplicates_)
+      r_.notes.push_back("analog: " + std::to_string(unassigned_) +
+                         " ADC reads off the slot grid, " + std::to_string(duplicates_) +
+                         " conversions read twice");
+    if (incomplete_)
+      r_.notes.push_back("analog: " + std::to_string(incomplete_) +
+                         " frames lack traced conversions");
+    if (trace_dropped_)
+      r_.notes.push_back("analog: the ADC trace dropped " + std::to_string(trace_dropped_) +
+                         " reads");
+    if (sched_.clamped_negative)
+      r_.notes.push_back("analog: " + std::to_string(sched_.clamped_negative) +
+                         " negative lock-in voltages injected as 0 mV");
+    r_.notes.push_back(
+        sched_.heading_fixed
+            ? "analog: heading fixed at " + std::to_string(sched_.heading_turns[0]) +
+                  " turns/2^32 (constant over the frames)"
+            : "analog: heading from HEADING messages (frame n+1's sent when FRAME n "
+              "arrived" +
+                  std::string(hold_ ? "; the emulation waited for the host in " +
+                                          std::to_string(holds_) + " chunks" +
+                                          (holds_forced_ ? ", " + std::to_string(holds_forced_) +
+                                                               " holds released without their FRAME"
+                                                         : "")
+                                    : ", no hold") +
+                  "); " + std::to_string(heading_as_set_) + " of " + std::to_string(got_.size()) +
+                  " frames used the set's heading");
+    if (frames_other_)
+      r_.notes.push_back("analog: " + std::to_string(frames_other_) +
+                         " frames past the injected part (or repeated) ignored");
+  }
+
+  VBoard& board_;
+  Session& session_;
+  const Stimulus& st_;
+  SetResult& r_;
+  const AnalogProgress& progress_;
+  const AnalogOptions& options_;
+  AnalogSchedule sched_;
+  uint32_t n_frames_ = 0;
+  clock::time_point wall0_;
+  // arm(), collect()
+  bool hold_ = false;
+  uint32_t hold_frame_ = 1;
+  uint64_t dropped0_ = 0, holds0_ = 0, holds_ = 0, cycle_at_start_ = 0, trace_dropped_ = 0;
+  uint32_t frames_other_ = 0, holds_forced_ = 0;
+  std::map<uint32_t, std::pair<p::FrameMsg, double>> got_;
+  std::vector<AdcRead> trace_;
+  std::optional<uint64_t> trigger_;
+  // assign_trace()
+  std::vector<int> traced_;  // per conversion: its read's index in trace_, or -1
+  uint64_t unassigned_ = 0, duplicates_ = 0, wrong_input_ = 0, misaligned_ = 0, equal_golden_ = 0;
+  int max_golden_diff_ = 0;
+  uint64_t read_lat_min_ = UINT64_MAX, read_lat_max_ = 0, lead_min_ = UINT64_MAX, lead_max_ = 0;
+  // compare()
+  uint32_t heading_as_set_ = 0, equal_golden_frames_ = 0, incomplete_ = 0;
+};
+
+// The harness's evaluate() on an analog run: timing, accuracy and the link from the records,
+// with this mode's bit-exact check (frames against the host core on the traced codes, the codes
+// against simavr's transfer) kept. The board's STATUS is kept for the report, but its block
+// counters do not apply (no SAMPLES in analog mode), so the link check goes without it.
+void analog_evaluate(SetResult& r, const Stimulus& st, HarnessOptions o) {
+  o.mode = HilMode::Analog;
+  const auto status = r.link.board_status;
+  r.link.board_status.reset();
+  evaluate(r, st, o);
+  r.link.board_status = status;
+}
+
+}  // namespace
+
+void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& r,
+                const AnalogProgress& progress, const AnalogOptions& options,
+                const HarnessOptions& evaluation) {
   struct BoardGuard {  // also when a SessionError ends the run: no hold left, trace off
     VBoard& b;
     ~BoardGuard() {
@@ -265,309 +576,13 @@ void run_analog(VBoard& board, Session& session, const Stimulus& st, SetResult& 
       b.set_adc_trace(false);
     }
   } board_guard{board};
-  const uint64_t holds0 = board.hold_count();
-  // The hold sits at the deadline of frame hold_frame, whose heading is not sent yet (heading
-  // 0 goes before SET_MODE). advance(k): send the headings up to frame k, move the hold on.
-  uint32_t hold_frame = 1;
-  auto advance = [&](uint32_t up_to) {
-    while (hold_frame <= up_to && hold_frame < n_frames)
-      session.send_heading(sched.heading_turns[hold_frame++]);
-    if (hold_frame < n_frames)
-      board.hold_after_trigger(heading_deadline(hold_frame));
-    else
-      board.release_hold();
-  };
-  if (hold) board.hold_after_trigger(heading_deadline(1));
-  const uint64_t cycle_at_start = board.cycles();
-  session.set_mode(p::kModeLive, true);
-
-  // 3. Collect frames 0..n_frames-1 (HEADING of frame n+1 as soon as frame n is in).
-  std::map<uint32_t, std::pair<p::FrameMsg, double>> got;
-  const double emulated_s =
-      static_cast<double>(n_frames) * sched.frame_cycles / board.frequency_hz();
-  const auto timeout = std::chrono::milliseconds(
-      options.timeout_ms ? options.timeout_ms : static_cast<uint32_t>(30000 + 2000 * emulated_s));
-  const auto deadline = clock::now() + timeout;
-  uint32_t frames_other = 0, holds_forced = 0;
-  while (got.size() < n_frames && clock::now() < deadline &&
-         !(options.should_stop && options.should_stop())) {
-    auto m = session.receive(std::chrono::milliseconds(200));
-    if (!m) {
-      if (!board.running()) break;
-      // Held with no FRAME coming: the one that would move the hold on was lost. Send the
-      // next heading anyway (counted), so the run goes on.
-      if (hold && board.held()) {
-        ++holds_forced;
-        advance(hold_frame);
-      }
-      continue;
-    }
-    if (m->type != p::msg::kFrame) continue;
-    p::FrameMsg f{};
-    if (!p::parse_frame(m->payload.data(), static_cast<uint16_t>(m->payload.size()), &f)) continue;
-    if (f.frame_index >= n_frames || got.count(f.frame_index)) {
-      ++frames_other;
-      continue;
-    }
-    got[f.frame_index] = {f, m->host_time_s};
-    if (options.on_frame) options.on_frame(f, m->host_time_s);
-    if (hold)
-      advance(f.frame_index + 1);
-    else if (!sched.heading_fixed && f.frame_index + 1 < n_frames)
-      session.send_heading(sched.heading_turns[f.frame_index + 1]);
-    if (progress) progress(static_cast<uint32_t>(got.size()), n_frames);
-  }
-  board.release_hold();  // before SET_MODE idle: a held board could not answer it
-  session.set_mode(p::kModeIdle, false);
-  const uint64_t holds = board.hold_count() - holds0;
-  board.set_adc_trace(false);
-  const std::vector<AdcRead> trace = board.drain_adc_trace();
-  const uint64_t trace_dropped = board.adc_trace_dropped() - dropped0;
-  try {
-    r.link.board_status = session.get_status();
-  } catch (const SessionError&) {
-    // The status is informative; a link failure here is reported by the counters.
-  }
-  const auto trig = board.trigger_cycle();
-
-  // 4. The trace: each read to its conversion (by the slot interrupt that read it).
-  AnalogResult& a = r.analog;
-  a = AnalogResult{};
-  a.ran = true;
-  const size_t n_conv = static_cast<size_t>(n_frames) * kPerFrame;
-  std::vector<int> traced(n_conv, -1);  // index into trace
-  uint64_t unassigned = 0, duplicates = 0, wrong_input = 0, misaligned = 0, equal_golden = 0;
-  int max_golden_diff = 0;
-  if (trig && *trig >= cycle_at_start) {
-    const Slotting sl{*trig, sched.lead_cycles, fw::kSlotCycles};
-    for (size_t t = 0; t < trace.size(); ++t) {
-      uint32_t frame = 0;
-      uint8_t index = 0;
-      if (trace[t].cycle < *trig || !sl.conversion_of(trace[t].cycle, &frame, &index)) {
-        ++unassigned;
-        continue;
-      }
-      if (frame >= n_frames) continue;  // after the set's part: the board ran on until idle
-      const size_t c = static_cast<size_t>(frame) * kPerFrame + index;
-      if (traced[c] >= 0) {
-        ++duplicates;
-        continue;
-      }
-      traced[c] = static_cast<int>(t);
-    }
-  }
-  // Where the reads fell: cycles after the compare match of the slot that read them, and how
-  // long after its injection each conversion was read.
-  uint64_t read_lat_min = UINT64_MAX, read_lat_max = 0, lead_min = UINT64_MAX, lead_max = 0;
-  for (size_t c = 0; c < n_conv; ++c) {
-    if (traced[c] < 0) continue;
-    const AnalogConversion& sc = sched.conversions[c];
-    const AdcRead& rd = trace[static_cast<size_t>(traced[c])];
-    ++a.conversions;
-    const uint64_t rel = rd.cycle - *trig;
-    const uint64_t slot_start =
-        sched.lead_cycles +
-        (rel + fw::kSlotCycles / 2 - sched.lead_cycles) / fw::kSlotCycles * fw::kSlotCycles;
-    read_lat_min = std::min(read_lat_min, rel - slot_start);
-    read_lat_max = std::max(read_lat_max, rel - slot_start);
-    if (rel >= sc.cycle) {
-      lead_min = std::min(lead_min, rel - sc.cycle);
-      lead_max = std::max(lead_max, rel - sc.cycle);
-    }
-    if (rd.input != sc.input) ++wrong_input;
-    if (rd.millivolts != sc.mv) ++misaligned;
-    if (rd.code == simavr_adc_code(sc.mv, sched.vref_mv)) ++a.codes_equal_simavr_model;
-    const uint16_t dev = device_adc_code(sc.mv, sched.vref_mv);
-    if (rd.code == dev) ++a.codes_equal_device_model;
-    a.max_abs_diff_device_lsb =
-        std::max(a.max_abs_diff_device_lsb, std::abs(int{rd.code} - int{dev}));
-    if (rd.code == sc.golden) ++equal_golden;
-    max_golden_diff = std::max(max_golden_diff, std::abs(int{rd.code} - int{sc.golden}));
-  }
-
-  // 5. Frames: the board's against the host core on the traced codes (bit-exact), and against
-  // the golden frame (the set's ADC model: exact only with source GoldenCode).
-  r.records.clear();
-  r.divergences.clear();
-  r.frames_compared = r.frames_exact = r.frames_mismatched = 0;
-  uint32_t heading_as_set = 0, equal_golden_frames = 0, incomplete = 0;
-  uint64_t cyc_sum = 0;
-  uint32_t cyc_max = 0;
-  std::vector<double> periods;
-  bool have_ts = false;
-  uint32_t last_ts = 0;
-  static const char* kFields[] = {"flags", "s_phi_q29", "s_psi_q29", "x_um", "y_um"};
-  for (uint32_t n = 0; n < n_frames; ++n) {
-    FrameRecord rec;
-    rec.frame_index = sched.first_frame + n;
-    const auto it = got.find(n);
-    if (it == got.end()) {
-      rec.lost_reason = board.running() ? "timeout" : "board stopped";
-      r.records.push_back(rec);
-      have_ts = false;
-      continue;
-    }
-    rec.received = true;
-    rec.board = it->second.first;
-    rec.host_arrival_s = it->second.second;
-    const p::FrameMsg& bf = rec.board;
-    cyc_sum += bf.cycles;
-    cyc_max = std::max(cyc_max, bf.cycles);
-    if (have_ts)
-      periods.push_back(static_cast<double>(static_cast<uint32_t>(bf.timestamp_us - last_ts)));
-    have_ts = true;
-    last_ts = bf.timestamp_us;
-    if (bf.heading_turns == sched.heading_turns[n]) ++heading_as_set;
-    std::vector<ChainConversion> conv;
-    conv.reserve(kPerFrame);
-    for (uint32_t i = 0; i < kPerFrame; ++i) {
-      const size_t c = static_cast<size_t>(n) * kPerFrame + i;
-      if (traced[c] < 0) break;
-      const AnalogConversion& sc = sched.conversions[c];
-      conv.push_back(ChainConversion{sc.sample, sc.channel,
-                                     trace[static_cast<size_t>(traced[c])].code, sc.v_q27});
-    }
-    if (conv.size() != kPerFrame) {
-      ++incomplete;
-      rec.lost_reason = "";
-      r.records.push_back(rec);
-      ++r.frames_compared;
-      ++r.frames_mismatched;
-      add_divergence(r, rec.frame_index, "traced_conversions", kPerFrame,
-                     static_cast<int64_t>(conv.size()));
-      continue;
-    }
-    bool locked[fw::kCarriers];
-    for (int k = 0; k < fw::kCarriers; ++k) locked[k] = (sched.lock_bits[n] >> k) & 1u;
-    // The heading the board used (FRAME.heading_turns): with HEADING messages a late one is a
-    // host timing matter, counted apart (heading_as_set), not a wrong bit of the live path.
-    const std::vector<int64_t> row =
-        sim::frame_row(st.setup.config, rec.frame_index, conv, locked, bf.heading_turns);
-    bool exact = true, golden_exact = true;
-    for (int k = 0; k < fw::kCarriers; ++k) {
-      const p::CarrierResult& b = bf.carrier[k];
-      const int64_t got_v[] = {b.flags, b.s_phi_q29, b.s_psi_q29, b.x_um, b.y_um};
-      const p::CarrierResult g = golden_carrier(st, rec.frame_index, k);
-      const int64_t gold_v[] = {g.flags, g.s_phi_q29, g.s_psi_q29, g.x_um, g.y_um};
-      for (int fi = 0; fi < 5; ++fi) {
-        const int64_t want = row[sim::frames_col(k, kFields[fi])];
-        if (got_v[fi] != want) {
-          if (exact || r.divergences.size() < 20)
-            add_divergence(r, rec.frame_index, "c" + std::to_string(k) + "_" + kFields[fi], want,
-                           got_v[fi]);
-          exact = false;
-        }
-        if (got_v[fi] != gold_v[fi]) golden_exact = false;
-      }
-    }
-    rec.exact = exact;
-    ++r.frames_compared;
-    if (exact)
-      ++r.frames_exact;
-    else
-      ++r.frames_mismatched;
-    if (golden_exact) ++equal_golden_frames;
-    r.records.push_back(rec);
-  }
-  a.frames_compared = r.frames_compared;
-  a.frames_exact_vs_traced_codes = r.frames_exact;
-
-  // 6. Timing (the board's own clock: emulated, so the period is exact unless a slot was lost)
-  // and the link.
-  TimingResult& tm = r.timing;
-  tm.wall_s = std::chrono::duration<double>(clock::now() - wall0).count();
-  tm.frames_per_wall_s = tm.wall_s > 0 ? static_cast<double>(got.size()) / tm.wall_s : 0;
-  tm.cycles_max = cyc_max;
-  tm.cycles_mean = got.empty() ? 0 : static_cast<double>(cyc_sum) / static_cast<double>(got.size());
-  tm.cycles_ok = cyc_max <= tm.cycles_budget;
-  tm.periods = periods.size();
-  if (!periods.empty()) {
-    double sum = 0, sq = 0;
-    tm.period_min_us = *std::min_element(periods.begin(), periods.end());
-    tm.period_max_us = *std::max_element(periods.begin(), periods.end());
-    for (double v : periods) sum += v;
-    tm.period_mean_us = sum / static_cast<double>(periods.size());
-    for (double v : periods) sq += (v - tm.period_mean_us) * (v - tm.period_mean_us);
-    tm.period_std_us = std::sqrt(sq / static_cast<double>(periods.size()));
-    tm.period_error_pct = (tm.period_mean_us - st.frame_period_us) / st.frame_period_us * 100.0;
-    tm.period_checked = true;
-    tm.period_ok = std::abs(tm.period_error_pct) <= tm.period_tolerance_pct;
-  }
-  LinkResult& lk = r.link;
-  lk.host = session.counters();
-  lk.frames_received = static_cast<uint32_t>(got.size());
-  lk.frames_lost = n_frames - lk.frames_received;
-  lk.ok = lk.frames_lost == 0;
-  if (!lk.ok && lk.failure.empty())
-    lk.failure = std::to_string(lk.frames_lost) + " of " + std::to_string(n_frames) +
-                 " live frames did not arrive";
-
-  // 7. Verdict and notes.
-  const bool codes_ok = a.conversions == n_conv && a.codes_equal_simavr_model == a.conversions &&
-                        misaligned == 0 && wrong_input == 0 && duplicates == 0;
-  if (!lk.ok || !trig)
-    r.verdict = Verdict::Link;
-  else if (r.frames_mismatched > 0 || !codes_ok)
-    r.verdict = Verdict::Mismatch;
-  else if (!tm.cycles_ok || !tm.period_ok)
-    r.verdict = Verdict::Timing;
-  else
-    r.verdict = Verdict::Pass;
-
-  std::ostringstream note;
-  note << "analog: set frames " << sched.first_frame << ".." << sched.first_frame + n_frames - 1
-       << " injected as "
-       << (options.source == AnalogSource::GoldenCode ? "simavr_mv_for_code(adc.csv code)"
-                                                      : "lockin.csv v_q27 rounded to whole mV")
-       << " on the Timer1 start; " << a.conversions << " of " << n_conv << " conversions traced, "
-       << a.codes_equal_simavr_model << " equal simavr's transfer floor(mV*1023/Vref), "
-       << a.codes_equal_device_model << " the device's floor(mV*1024/Vref) (max "
-       << a.max_abs_diff_device_lsb << " LSB off), " << equal_golden << " the set's adc.csv (max "
-       << max_golden_diff << " LSB off); " << r.frames_exact << " of " << r.frames_compared
-       << " board frames bit-exact against the host core on the "
-       << "traced codes, " << equal_golden_frames << " equal to the golden frame";
-  if (a.conversions)
-    note << "; reads " << read_lat_min << ".." << read_lat_max
-         << " cycles after their slot's start (trigger + " << sched.lead_cycles << " + 2000 k), "
-         << lead_min << ".." << lead_max << " cycles after the injection";
-  a.note = note.str();
-  r.notes.push_back(a.note);
-  if (!trig) r.notes.push_back("analog: the Timer1 start never came (SET_MODE live not executed?)");
-  if (misaligned)
-    r.notes.push_back("analog: " + std::to_string(misaligned) +
-                      " conversions read another millivolt level than the one injected for them "
-                      "(injection not aligned with the slot grid)");
-  if (wrong_input)
-    r.notes.push_back("analog: " + std::to_string(wrong_input) +
-                      " conversions were read from another ADC input than the channel map's");
-  if (unassigned || duplicates)
-    r.notes.push_back("analog: " + std::to_string(unassigned) + " ADC reads off the slot grid, " +
-                      std::to_string(duplicates) + " conversions read twice");
-  if (incomplete)
-    r.notes.push_back("analog: " + std::to_string(incomplete) + " frames lack traced conversions");
-  if (trace_dropped)
-    r.notes.push_back("analog: the ADC trace dropped " + std::to_string(trace_dropped) + " reads");
-  if (sched.clamped_negative)
-    r.notes.push_back("analog: " + std::to_string(sched.clamped_negative) +
-                      " negative lock-in voltages injected as 0 mV");
-  r.notes.push_back(
-      sched.heading_fixed
-          ? "analog: heading fixed at " + std::to_string(sched.heading_turns[0]) +
-                " turns/2^32 (constant over the frames)"
-          : "analog: heading from HEADING messages (frame n+1's sent when FRAME n "
-            "arrived" +
-                std::string(hold ? "; the emulation waited for the host in " +
-                                       std::to_string(holds) + " chunks" +
-                                       (holds_forced ? ", " + std::to_string(holds_forced) +
-                                                           " holds released without their FRAME"
-                                                     : "")
-                                 : ", no hold") +
-                "); " + std::to_string(heading_as_set) + " of " + std::to_string(got.size()) +
-                " frames used the set's heading");
-  if (frames_other)
-    r.notes.push_back("analog: " + std::to_string(frames_other) +
-                      " frames past the injected part (or repeated) ignored");
-  r.complete = true;
+  AnalogRun run(board, session, st, r, progress, options);
+  run.configure();
+  run.arm();
+  run.collect();
+  run.assign_trace();
+  run.compare();
+  analog_evaluate(r, st, evaluation);
 }
 
 SetResult run_analog(VBoard& board, Session& session, const Stimulus& st, const HarnessOptions& o,
@@ -580,17 +595,7 @@ SetResult run_analog(VBoard& board, Session& session, const Stimulus& st, const 
       [&](uint32_t done, uint32_t total) {
         if (o.progress && (done % 10 == 0 || done == total)) o.progress(done, total);
       },
-      ao);
-  // evaluate() recomputes timing, accuracy and the link from the records and keeps this mode's
-  // bit-exact counts (frames against the host core on the traced codes); a code mismatch found
-  // here is a mismatch too.
-  const Verdict inner = r.verdict;
-  const auto status = r.link.board_status;
-  r.link.blocks_sent = static_cast<uint32_t>(r.records.size());  // frames expected (no blocks)
-  r.link.board_status.reset();  // its block counters do not apply: no SAMPLES in analog mode
-  evaluate(r, st, o);
-  r.link.board_status = status;
-  if (r.verdict != Verdict::Link && inner == Verdict::Mismatch) r.verdict = Verdict::Mismatch;
+      ao, o);
   if (o.on_record)
     for (const FrameRecord& rec : r.records) o.on_record(rec);
   return r;

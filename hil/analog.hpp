@@ -112,20 +112,22 @@ AnalogSchedule analog_schedule(const std::string& set_name, const proto::DeviceC
 using AnalogProgress = std::function<void(uint32_t, uint32_t)>;
 
 // One set in analog mode. Precondition: `session` is connected to `board` and the handshake is
-// done (board idle). Configures the board (SET_CONFIG: the set's configuration, heading fixed or
-// from HEADING messages of the truth heading, the lock pins), arms the injection on the Timer1
-// start, SET_MODE live, collects the frames, stops the board (SET_MODE idle), drains the ADC
-// trace and fills `result` (mode Analog, records, divergences, analog.*, timing.cycles_*,
-// verdict, notes). Link errors (SessionError) propagate; a run that loses frames is verdict
-// Link. Throws AnalogError for a set that cannot be injected.
+// done (board idle). In steps: configure the board (SET_CONFIG: the set's configuration, heading
+// fixed or from HEADING messages of the truth heading, the lock pins); arm the injection on the
+// Timer1 start; SET_MODE live and collect the frames, then stop the board (SET_MODE idle) and
+// drain the ADC trace; compare each frame with the host core on its traced codes
+// (hil/frame_compare) and the codes with simavr's transfer. Then the harness's evaluate() with
+// `evaluation`'s budgets judges timing, accuracy and the link and gives the verdict, this mode's
+// comparison standing as the bit-exact check. Fills `result` (mode Analog, records,
+// divergences, analog.*, timing, link, verdict, notes). Link errors (SessionError) propagate; a
+// run that loses frames is verdict Link. Throws AnalogError for a set that cannot be injected.
 void run_analog(VBoard& board, Session& session, const Stimulus& stimulus, SetResult& result,
-                const AnalogProgress& progress = {}, const AnalogOptions& options = {});
+                const AnalogProgress& progress = {}, const AnalogOptions& options = {},
+                const HarnessOptions& evaluation = {});
 
 // The harness's entry (tools/hil_cmd.cpp): the run above with o.max_frames frames (0 = the
-// whole set), o.progress and o.should_stop; then the harness's evaluate() for timing, accuracy
-// and the link, keeping the analog comparison (frames against the host core on the traced
-// codes, the codes against simavr's transfer) as the bit-exact check; o.on_record per record.
-// `base` supplies the options HarnessOptions has no word for (on_frame, first_frame).
+// whole set), o.progress, o.should_stop and o's budgets; o.on_record per record. `base`
+// supplies the options HarnessOptions has no word for (on_frame, first_frame).
 SetResult run_analog(VBoard& board, Session& session, const Stimulus& stimulus,
                      const HarnessOptions& o, AnalogOptions base = {});
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <deque>
 
+#include "hil/frame_compare.hpp"
 #include "sim/analyze.hpp"
 
 namespace hc::hil {
@@ -127,25 +128,9 @@ void configure(Session& s, const Stimulus& st) {
   s.set_config(st.config);
 }
 
-int64_t field_of(const p::FrameMsg& f, int carrier, int which);
-const char* const kCompared[] = {"flags", "s_phi_q29", "s_psi_q29", "x_um", "y_um"};
-
-// Compares a received FRAME with its golden frame; `diff` sees each differing field.
-bool compare_golden(const Stimulus& st, const FrameRecord& rec,
-                    const std::function<void(const std::string&, int64_t, int64_t)>& diff) {
-  const size_t g = rec.frame_index % st.blocks.size();
-  bool same = true;
-  const auto one = [&](const std::string& field, int64_t want, int64_t got) {
-    if (want == got) return;
-    same = false;
-    if (diff) diff(field, want, got);
-  };
-  one("heading_turns", st.golden.at(g, st.golden.col("heading_turns")), rec.board.heading_turns);
-  for (int k = 0; k < fw::kCarriers; ++k)
-    for (int w = 0; w < 5; ++w)
-      one("c" + std::to_string(k) + "_" + kCompared[w],
-          st.golden.at(g, sim::frames_col(k, kCompared[w])), field_of(rec.board, k, w));
-  return same;
+// The divergences of a received FRAME from its golden frame.
+std::vector<Divergence> golden_divergences(const Stimulus& st, const FrameRecord& rec) {
+  return compare_frame(rec.frame_index, st.golden, rec.frame_index % st.blocks.size(), rec.board);
 }
 
 // Lockstep: a window of blocks in flight; frames come back in order.
@@ -221,7 +206,7 @@ void run_lockstep(Session& s, const Stimulus& st, const HarnessOptions& o, SetRe
     rec.lost_reason.clear();
     rec.board = f;
     rec.host_arrival_s = m->host_time_s;
-    rec.exact = compare_golden(st, rec, nullptr);
+    rec.exact = golden_divergences(st, rec).empty();
     max_rtt = std::max(max_rtt, m->host_time_s - sent_at[idx]);
     if (next > kRecordLag) sink.upto(next - kRecordLag);
     if (o.progress && (finalised % 50 == 0)) o.progress(finalised, total);
@@ -311,7 +296,7 @@ void run_realtime(Session& s, const Stimulus& st, const HarnessOptions& o, SetRe
     rec.received = true;
     rec.board = f;
     rec.host_arrival_s = m->host_time_s;
-    rec.exact = compare_golden(st, rec, nullptr);
+    rec.exact = golden_divergences(st, rec).empty();
     last_index = idx;
     last_progress = m->host_time_s;
     ++got;
@@ -327,22 +312,6 @@ void run_realtime(Session& s, const Stimulus& st, const HarnessOptions& o, SetRe
       r.records[i].lost_reason = i < feed.next() ? "no FRAME" : "not sent (run ended)";
 }
 
-int64_t field_of(const p::FrameMsg& f, int carrier, int which) {
-  const p::CarrierResult& c = f.carrier[carrier];
-  switch (which) {
-    case 0:
-      return c.flags;
-    case 1:
-      return c.s_phi_q29;
-    case 2:
-      return c.s_psi_q29;
-    case 3:
-      return c.x_um;
-    default:
-      return c.y_um;
-  }
-}
-
 void check_bit_exact(SetResult& r, const Stimulus& st) {
   size_t heading_ignored = 0;
   r.link.frames_damaged_past_crc = 0;
@@ -351,9 +320,9 @@ void check_bit_exact(SetResult& r, const Stimulus& st) {
     if (rec.recheck == FrameRecord::Recheck::NotReproduced) ++r.link.frames_damaged_past_crc;
     if (rec.board.frame_flags & p::kFrameHeadingIgnored) ++heading_ignored;
     ++r.frames_compared;
-    rec.exact = compare_golden(st, rec, [&](const std::string& field, int64_t want, int64_t got) {
-      if (r.divergences.size() < 20) r.divergences.push_back({rec.frame_index, field, want, got});
-    });
+    const std::vector<Divergence> d = golden_divergences(st, rec);
+    rec.exact = d.empty();
+    add_divergences(r, d);
     if (rec.exact)
       ++r.frames_exact;
     else
@@ -559,16 +528,11 @@ void board_frame_tables(const std::vector<FrameRecord>& records, const Stimulus&
     const size_t g = rec.frame_index % n;
     std::vector<int64_t> row(frames.columns.size(), 0);
     row[st.golden.col("frame")] = rec.frame_index;
-    row[st.golden.col("heading_turns")] = rec.board.heading_turns;
+    put_compared_fields(rec.board, row);  // the board's numbers where it has them
     for (int k = 0; k < fw::kCarriers; ++k) {
       row[g_locked[k]] = st.golden.at(g, g_locked[k]);
-      row[sim::frames_col(k, "flags")] = rec.board.carrier[k].flags;
-      row[sim::frames_col(k, "s_phi_q29")] = rec.board.carrier[k].s_phi_q29;
-      row[sim::frames_col(k, "s_psi_q29")] = rec.board.carrier[k].s_psi_q29;
       row[sim::frames_col(k, "xs_um")] = st.golden.at(g, sim::frames_col(k, "xs_um"));
       row[sim::frames_col(k, "ys_um")] = st.golden.at(g, sim::frames_col(k, "ys_um"));
-      row[sim::frames_col(k, "x_um")] = rec.board.carrier[k].x_um;
-      row[sim::frames_col(k, "y_um")] = rec.board.carrier[k].y_um;
     }
     frames.data.insert(frames.data.end(), row.begin(), row.end());
     for (size_t c = 0; c < truth.columns.size(); ++c) {
@@ -596,8 +560,8 @@ void evaluate(SetResult& r, const Stimulus& st, const HarnessOptions& o) {
   check_link(r, o);
   if (!r.link.ok)
     r.verdict = Verdict::Link;
-  else if (r.frames_mismatched > 0 ||
-           (r.mode == HilMode::Analog && r.frames_compared > r.frames_exact))
+  else if (r.frames_mismatched > 0 || (r.mode == HilMode::Analog &&
+                                       (r.frames_compared > r.frames_exact || !r.analog.codes_ok)))
     r.verdict = Verdict::Mismatch;
   else if (!r.timing.cycles_ok || !r.timing.underrun_ok ||
            (r.timing.period_checked && !r.timing.period_ok))
@@ -632,12 +596,12 @@ void recheck_mismatches(Session& s, const Stimulus& st, const HarnessOptions& o,
       if (!f) continue;
       FrameRecord again = rec;
       again.board = *f;
-      std::string first;
-      if (compare_golden(st, again, nullptr)) {
-        compare_golden(st, rec, [&](const std::string& field, int64_t want, int64_t got) {
-          if (first.empty())
-            first = field + " expected " + std::to_string(want) + " got " + std::to_string(got);
-        });
+      if (golden_divergences(st, again).empty()) {
+        const std::vector<Divergence> d = golden_divergences(st, rec);
+        const std::string first = d.empty()
+                                      ? std::string()
+                                      : d[0].field + " expected " + std::to_string(d[0].expected) +
+                                            " got " + std::to_string(d[0].got);
         r.notes.push_back("frame " + std::to_string(rec.frame_index) +
                           " differed from its golden frame (" + first +
                           ") but the re-run of its block gave the golden frame: damaged on the "
@@ -702,7 +666,7 @@ SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
         late->lost_reason.clear();
         late->board = f;
         late->host_arrival_s = m->host_time_s;
-        late->exact = compare_golden(st, *late, nullptr);
+        late->exact = golden_divergences(st, *late).empty();
       } else {
         ++r.link.frames_after_run;
       }

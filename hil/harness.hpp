@@ -21,8 +21,8 @@
 // Then GET_STATUS, SET_MODE idle, and evaluate().
 //
 // evaluate() fills the checks (hil/hil_result.hpp):
-//   bit-exact  every received FRAME's frame_index, heading and per-carrier flags, S_phi, S_psi,
-//              X, Y against frames.csv (EXPECT_EQ semantics: any difference is a mismatch).
+//   bit-exact  every received FRAME's compared fields (hil/frame_compare: the heading and every
+//              carrier field) against frames.csv (any difference is a mismatch).
 //   timing     period of the board's timestamps over consecutive frames (realtime: mean within
 //              period_tolerance_pct of the set's 10 ms, std, min, max), host arrival intervals
 //              (reported, not judged: the host's scheduler is not the board's clock), the

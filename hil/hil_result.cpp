@@ -51,4 +51,11 @@ std::vector<std::string> timing_failures(const TimingResult& t) {
   return out;
 }
 
+void add_divergences(SetResult& r, const std::vector<Divergence>& d) {
+  for (const Divergence& x : d) {
+    if (r.divergences.size() >= kMaxDivergences) return;
+    r.divergences.push_back(x);
+  }
+}
+
 }  // namespace hc::hil

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "firmware/core/protocol.hpp"
+#include "hil/frame_compare.hpp"
 #include "hil/session.hpp"
 
 namespace hc::hil {
@@ -58,12 +59,6 @@ struct FrameRecord {
   // (counted as a mismatch: an unconfirmed difference never passes).
   enum class Recheck : uint8_t { None, Reproduced, NotReproduced, NoAnswer };
   Recheck recheck = Recheck::None;
-};
-
-struct Divergence {
-  uint32_t frame = 0;
-  std::string field;  // "c0_s_phi_q29", "c1_flags", "frame_index", ...
-  int64_t expected = 0, got = 0;
 };
 
 // Real-time timing has two owners, judged apart: the board's clock (period_*: its timestamps
@@ -130,6 +125,9 @@ struct AnalogResult {
   uint64_t codes_equal_device_model = 0;  // traced code == dsp/adc ideal transfer of the mV
   int max_abs_diff_device_lsb = 0;
   uint64_t frames_exact_vs_traced_codes = 0, frames_compared = 0;
+  // Every conversion traced once, from its input, at the level injected for it, and converted
+  // as simavr's transfer says: otherwise the run is a mismatch.
+  bool codes_ok = false;
   std::string note;
 };
 
@@ -140,7 +138,7 @@ struct SetResult {
   BoardInfo board;
   std::vector<FrameRecord> records;
   uint32_t frames_compared = 0, frames_exact = 0, frames_mismatched = 0;
-  std::vector<Divergence> divergences;  // the first ones (up to 20), in frame order
+  std::vector<Divergence> divergences;  // the first kMaxDivergences, in frame order
   TimingResult timing;
   AccuracyResult accuracy;
   LinkResult link;
@@ -149,6 +147,11 @@ struct SetResult {
   std::vector<std::string> notes;  // human-readable remarks for the report
   bool complete = false;           // false while running or if interrupted
 };
+
+// Divergences kept per set (the report's list); the counts cover every frame.
+constexpr size_t kMaxDivergences = 20;
+// Appends d to r.divergences up to kMaxDivergences.
+void add_divergences(SetResult& r, const std::vector<Divergence>& d);
 
 }  // namespace hc::hil
 

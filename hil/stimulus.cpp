@@ -4,6 +4,7 @@
 #include <set>
 
 #include "firmware/core/schedule.hpp"
+#include "hil/frame_compare.hpp"
 
 namespace hc::hil {
 
@@ -50,6 +51,10 @@ Stimulus load_stimulus(const std::string& dir) {
                         number_at(set.manifest(), "rates", "fs_hz", where);
 
     s.golden = set.load("frames");
+    if (s.golden.columns != sim::frames_columns())
+      throw StimulusError(dir +
+                          ": frames.csv's columns are not this version's (docs/vectors.md): " +
+                          "regenerate it (hypercube gen SCENARIO -o " + dir + " --overwrite)");
     s.truth = set.load("truth");
     const vec::Table adc = set.load("adc");
     const size_t c_frame = adc.col("frame"), c_channel = adc.col("channel"),
@@ -128,16 +133,7 @@ std::vector<std::string> set_output_names(const std::vector<std::string>& dirs) 
 }
 
 proto::CarrierResult golden_carrier(const Stimulus& s, size_t frame, int carrier) {
-  const auto v = [&](const char* field) {
-    return s.golden.at(frame, sim::frames_col(carrier, field));
-  };
-  p::CarrierResult r{};
-  r.flags = static_cast<uint8_t>(v("flags"));
-  r.s_phi_q29 = static_cast<int32_t>(v("s_phi_q29"));
-  r.s_psi_q29 = static_cast<int32_t>(v("s_psi_q29"));
-  r.x_um = static_cast<int32_t>(v("x_um"));
-  r.y_um = static_cast<int32_t>(v("y_um"));
-  return r;
+  return carrier_of_row(s.golden.data.data() + frame * s.golden.columns.size(), carrier);
 }
 
 }  // namespace hc::hil

@@ -103,6 +103,16 @@ inline uint32_t hello_nonce(uint32_t counter) {
   return n;
 }
 
+// The wire types of the field lists (little-endian; i32 two's complement) and their sizes.
+typedef uint8_t wire_u8;
+typedef uint16_t wire_u16;
+typedef uint32_t wire_u32;
+typedef int32_t wire_i32;
+static const uint8_t kWireBytes_u8 = 1;
+static const uint8_t kWireBytes_u16 = 2;
+static const uint8_t kWireBytes_u32 = 4;
+static const uint8_t kWireBytes_i32 = 4;
+
 // Message types. Host -> board: 0x01..0x7F; board -> host: 0x81..0xFF.
 namespace msg {
 static const uint8_t kHello = 0x01;         // HelloReq
@@ -145,7 +155,6 @@ static const uint8_t kStatusParts = 2;
 static const uint8_t kStatusPartBytes = kStatusRecordLen / kStatusParts;  // 36
 static const uint8_t kGetStatusLen = 1;
 static const uint8_t kStatusLen = 3 + kStatusPartBytes;  // 39
-static const uint8_t kFrameLen = 66;
 
 // Which side a Decoder receives for: the board accepts host -> board types and vice versa.
 static const uint8_t kSideBoard = 0;
@@ -334,29 +343,60 @@ struct StatusPart {  // board -> host: one half of the STATUS record
   uint8_t bytes[kStatusPartBytes];
 };
 
+// FRAME's layout as field lists, X(wire type, name) in wire order: the one place it is written.
+// The structs below, kFrameLen, encode_frame(), encode_frame_writer() and parse_frame() are
+// generated from them, and the host's frame comparison (hil/frame_compare) takes the carrier
+// fields' names from them (each a frames.csv column c<k>_<name>). A new field goes here, and
+// into docs/protocol.md §5 (docs/architecture.md, "Adding a FRAME field").
+//
+// On the wire: the frame's own fields, then fw::kCarriers times the carrier's.
+#define HC_PROTO_FRAME_FIELDS(X)                                                               \
+  X(u32, frame_index)  /* HIL: the block's frame_index; live: frames since the mode started */ \
+  X(u32, timestamp_us) /* board clock at the frame's end (wraps after 71.6 min) */             \
+  X(u32, cycles)       /* CPU cycles spent processing the frame */                             \
+  X(u16, fifo_level)   /* codes left in the FIFO */                                            \
+  X(u8, mode)                                                                                  \
+  X(u8, frame_flags)    /* kFrame* */                                                          \
+  X(u32, heading_turns) /* heading used for Eq. 19 */                                          \
+  /* Saturating uint16 snapshots: rx_crc; rx_framing = truncated + malformed + oversized; */   \
+  /* rx_rejected = unknown type + bad length; block_gaps; fifo_underruns; tx_drops. */         \
+  X(u16, rx_crc)                                                                               \
+  X(u16, rx_framing)                                                                           \
+  X(u16, rx_rejected)                                                                          \
+  X(u16, block_gaps)                                                                           \
+  X(u16, fifo_underruns)                                                                       \
+  X(u16, tx_drops)
+// One carrier's results (the names of fw::CarrierOutput's fields).
+#define HC_PROTO_CARRIER_FIELDS(X) \
+  X(u8, flags) /* fw::kFlag* */    \
+  X(i32, s_phi_q29)                \
+  X(i32, s_psi_q29)                \
+  X(i32, x_um) /* after Eq. 19 */  \
+  X(i32, y_um)
+
+#define HC_PROTO_DECLARE_FIELD(T, name) wire_##T name;
+#define HC_PROTO_FIELD_BYTES(T, name) +kWireBytes_##T
+
 struct CarrierResult {
-  uint8_t flags;  // fw::kFlag*
-  int32_t s_phi_q29, s_psi_q29;
-  int32_t x_um, y_um;  // after Eq. 19
+  HC_PROTO_CARRIER_FIELDS(HC_PROTO_DECLARE_FIELD)
 };
 
-struct FrameMsg {         // board -> host, every frame
-  uint32_t frame_index;   // HIL: the block's frame_index; live: frames since the mode started
-  uint32_t timestamp_us;  // board clock at the frame's end (wraps after 71.6 min)
-  uint32_t cycles;        // CPU cycles spent processing the frame
-  uint16_t fifo_level;    // codes left in the FIFO
-  uint8_t mode;
-  uint8_t frame_flags;     // kFrame*
-  uint32_t heading_turns;  // heading used for Eq. 19
-  // Saturating uint16 snapshots: rx_crc; rx_framing = truncated + malformed + oversized;
-  // rx_rejected = unknown type + bad length; block_gaps; fifo_underruns; tx_drops.
-  uint16_t rx_crc, rx_framing, rx_rejected, block_gaps, fifo_underruns, tx_drops;
+struct FrameMsg {  // board -> host, every frame
+  HC_PROTO_FRAME_FIELDS(HC_PROTO_DECLARE_FIELD)
   CarrierResult carrier[fw::kCarriers];
 };
+
+static const uint8_t kCarrierResultLen = 0 HC_PROTO_CARRIER_FIELDS(HC_PROTO_FIELD_BYTES);  // 17
+static const uint8_t kFrameHeadLen = 0 HC_PROTO_FRAME_FIELDS(HC_PROTO_FIELD_BYTES);        // 32
+static const uint8_t kFrameLen = kFrameHeadLen + fw::kCarriers * kCarrierResultLen;
+static_assert(kFrameLen == 66, "FRAME's payload is 66 bytes (docs/protocol.md section 5)");
 
 // ---------------------------------------------------------------------------------------------
 // Little-endian byte access
 // ---------------------------------------------------------------------------------------------
+inline uint8_t get_u8(const uint8_t* p) {
+  return p[0];
+}
 inline uint16_t get_u16(const uint8_t* p) {
   return static_cast<uint16_t>(static_cast<unsigned>(p[0]) | (static_cast<unsigned>(p[1]) << 8));
 }
@@ -396,6 +436,9 @@ inline uint8_t* put_u32(uint8_t* p, uint32_t v) {
   p[2] = static_cast<uint8_t>((v >> 16) & 0xFFu);
   p[3] = static_cast<uint8_t>(v >> 24);
   return p + 4;
+}
+inline uint8_t* put_i32(uint8_t* p, int32_t v) {
+  return put_u32(p, i32_bits(v));
 }
 
 // The configuration image: the 104 bytes of docs/protocol.md §5 (SET_CONFIG parts, CONFIG, the
@@ -742,27 +785,15 @@ inline uint16_t encode_status(const StatusPart& m, uint16_t seq, uint8_t* out, u
 // fixed_avr_check.cpp), and its path for a buffer too small for the frame.
 inline uint16_t encode_frame_writer(const FrameMsg& m, uint16_t seq, uint8_t* out, uint16_t cap) {
   FrameWriter w(out, cap, msg::kFrame, seq);
-  w.u32(m.frame_index);
-  w.u32(m.timestamp_us);
-  w.u32(m.cycles);
-  w.u16(m.fifo_level);
-  w.u8(m.mode);
-  w.u8(m.frame_flags);
-  w.u32(m.heading_turns);
-  w.u16(m.rx_crc);
-  w.u16(m.rx_framing);
-  w.u16(m.rx_rejected);
-  w.u16(m.block_gaps);
-  w.u16(m.fifo_underruns);
-  w.u16(m.tx_drops);
+#define HC_PROTO_WRITE_FIELD(T, name) w.T(m.name);
+  HC_PROTO_FRAME_FIELDS(HC_PROTO_WRITE_FIELD)
+#undef HC_PROTO_WRITE_FIELD
+#define HC_PROTO_WRITE_FIELD(T, name) w.T(c.name);
   for (uint8_t k = 0; k < fw::kCarriers; ++k) {
     const CarrierResult& c = m.carrier[k];
-    w.u8(c.flags);
-    w.i32(c.s_phi_q29);
-    w.i32(c.s_psi_q29);
-    w.i32(c.x_um);
-    w.i32(c.y_um);
+    HC_PROTO_CARRIER_FIELDS(HC_PROTO_WRITE_FIELD)
   }
+#undef HC_PROTO_WRITE_FIELD
   return w.finish();
 }
 
@@ -778,27 +809,15 @@ inline uint16_t encode_frame(const FrameMsg& m, uint16_t seq, uint8_t* out, uint
   uint8_t* p = out + 2;
   p = put_u8(p, msg::kFrame);
   p = put_u16(p, seq);
-  p = put_u32(p, m.frame_index);
-  p = put_u32(p, m.timestamp_us);
-  p = put_u32(p, m.cycles);
-  p = put_u16(p, m.fifo_level);
-  p = put_u8(p, m.mode);
-  p = put_u8(p, m.frame_flags);
-  p = put_u32(p, m.heading_turns);
-  p = put_u16(p, m.rx_crc);
-  p = put_u16(p, m.rx_framing);
-  p = put_u16(p, m.rx_rejected);
-  p = put_u16(p, m.block_gaps);
-  p = put_u16(p, m.fifo_underruns);
-  p = put_u16(p, m.tx_drops);
+#define HC_PROTO_PUT_FIELD(T, name) p = put_##T(p, m.name);
+  HC_PROTO_FRAME_FIELDS(HC_PROTO_PUT_FIELD)
+#undef HC_PROTO_PUT_FIELD
+#define HC_PROTO_PUT_FIELD(T, name) p = put_##T(p, c.name);
   for (uint8_t k = 0; k < fw::kCarriers; ++k) {
     const CarrierResult& c = m.carrier[k];
-    p = put_u8(p, c.flags);
-    p = put_u32(p, i32_bits(c.s_phi_q29));
-    p = put_u32(p, i32_bits(c.s_psi_q29));
-    p = put_u32(p, i32_bits(c.x_um));
-    p = put_u32(p, i32_bits(c.y_um));
+    HC_PROTO_CARRIER_FIELDS(HC_PROTO_PUT_FIELD)
   }
+#undef HC_PROTO_PUT_FIELD
   return FrameWriter::seal_frame(out, static_cast<uint16_t>(p - out));
 }
 
@@ -1170,27 +1189,19 @@ inline void read_status_record(const uint8_t* p, StatusMsg* m) {
 
 inline bool parse_frame(const uint8_t* p, uint16_t len, FrameMsg* m) {
   if (len != kFrameLen) return false;
-  m->frame_index = get_u32(p);
-  m->timestamp_us = get_u32(p + 4);
-  m->cycles = get_u32(p + 8);
-  m->fifo_level = get_u16(p + 12);
-  m->mode = p[14];
-  m->frame_flags = p[15];
-  m->heading_turns = get_u32(p + 16);
-  m->rx_crc = get_u16(p + 20);
-  m->rx_framing = get_u16(p + 22);
-  m->rx_rejected = get_u16(p + 24);
-  m->block_gaps = get_u16(p + 26);
-  m->fifo_underruns = get_u16(p + 28);
-  m->tx_drops = get_u16(p + 30);
-  const uint8_t* c = p + 32;
-  for (uint8_t k = 0; k < fw::kCarriers; ++k, c += 17) {
-    m->carrier[k].flags = c[0];
-    m->carrier[k].s_phi_q29 = get_i32(c + 1);
-    m->carrier[k].s_psi_q29 = get_i32(c + 5);
-    m->carrier[k].x_um = get_i32(c + 9);
-    m->carrier[k].y_um = get_i32(c + 13);
+#define HC_PROTO_GET_FIELD(T, name) \
+  m->name = get_##T(p);             \
+  p += kWireBytes_##T;
+  HC_PROTO_FRAME_FIELDS(HC_PROTO_GET_FIELD)
+#undef HC_PROTO_GET_FIELD
+#define HC_PROTO_GET_FIELD(T, name) \
+  c.name = get_##T(p);              \
+  p += kWireBytes_##T;
+  for (uint8_t k = 0; k < fw::kCarriers; ++k) {
+    CarrierResult& c = m->carrier[k];
+    HC_PROTO_CARRIER_FIELDS(HC_PROTO_GET_FIELD)
   }
+#undef HC_PROTO_GET_FIELD
   return true;
 }
 
@@ -1239,11 +1250,9 @@ inline uint8_t check_device_config(const DeviceConfig& c, uint8_t* first_bad) {
 // The FRAME fields of one carrier from the pipeline's output.
 inline CarrierResult carrier_result(const fw::CarrierOutput& o) {
   CarrierResult r;
-  r.flags = o.flags;
-  r.s_phi_q29 = o.s_phi_q29;
-  r.s_psi_q29 = o.s_psi_q29;
-  r.x_um = o.x_um;
-  r.y_um = o.y_um;
+#define HC_PROTO_COPY_FIELD(T, name) r.name = o.name;
+  HC_PROTO_CARRIER_FIELDS(HC_PROTO_COPY_FIELD)
+#undef HC_PROTO_COPY_FIELD
   return r;
 }
 
