@@ -12,6 +12,16 @@ namespace hc::hil {
 namespace p = hc::proto;
 using std::chrono::milliseconds;
 
+void configure_board(Session& s, const p::DeviceConfig& config) {
+  s.set_mode(p::kModeIdle, true);
+  s.set_config(config);
+}
+
+void start_lockstep(Session& s, const p::DeviceConfig& config) {
+  configure_board(s, config);
+  s.set_mode(p::kModeHilLockstep, true);
+}
+
 size_t frames_to_stream(const Stimulus& st, const HarnessOptions& o) {
   size_t n = st.blocks.size();
   if (o.mode == HilMode::Realtime && o.seconds > 0)
@@ -121,11 +131,6 @@ constexpr size_t kRecordLag = 8;
 struct Interrupted {};
 void check_stop(const HarnessOptions& o) {
   if (o.should_stop && o.should_stop()) throw Interrupted{};
-}
-
-void configure(Session& s, const Stimulus& st) {
-  s.set_mode(p::kModeIdle, true);
-  s.set_config(st.config);
 }
 
 // The divergences of a received FRAME from its golden frame.
@@ -646,7 +651,7 @@ SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
   // This set's own link: the host's counters from its stream on (the board's are reset then).
   LinkCounters start = session.counters();
   try {
-    configure(session, st);
+    configure_board(session, st.config);
     if (o.mode == HilMode::Realtime)
       run_realtime(session, st, o, r, start, total, sink);
     else

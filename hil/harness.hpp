@@ -67,8 +67,8 @@ struct HarnessOptions {
   // realtime: longest time without the FRAME of a new block (underrun FRAMEs do not count)
   // before the run ends as a link failure.
   std::chrono::milliseconds stall_timeout{3000};
-  // 1 ms of the 10 ms frame at 16 MHz (docs/performance.md). Judged in lockstep with one block in flight,
-  // where a FRAME's cycles are the processing alone; in real time they include the slot and
+  // 1 ms of the 10 ms frame at 16 MHz (docs/performance.md). Judged in lockstep with one block in
+  // flight, where a FRAME's cycles are the processing alone; in real time they include the slot and
   // UART interrupts that hit the frame's processing, and are reported, not judged.
   uint32_t cycles_budget = 16000;
   double period_tolerance_pct = 0.1;
@@ -80,6 +80,12 @@ struct HarnessOptions {
 
 SetResult run_set(Session& session, const BoardInfo& board, const Stimulus& st,
                   const HarnessOptions& o);
+
+// The board made ready for a stream: SET_MODE idle with the counters reset, SET_CONFIG.
+void configure_board(Session& session, const proto::DeviceConfig& config);
+// configure_board(), then SET_MODE HIL lockstep with the counters reset: each SAMPLES block
+// sent from here on is answered by its FRAME (Session::exchange).
+void start_lockstep(Session& session, const proto::DeviceConfig& config);
 
 // The frames a run streams: the set once, or repeated for `seconds` (realtime), or max_frames.
 size_t frames_to_stream(const Stimulus& st, const HarnessOptions& o);

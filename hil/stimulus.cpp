@@ -132,6 +132,31 @@ std::vector<std::string> set_output_names(const std::vector<std::string>& dirs) 
   return out;
 }
 
+proto::SamplesMsg samples_block(uint32_t frame_index, uint32_t heading_turns,
+                                const bool locked[fw::kCarriers],
+                                const std::vector<ChainConversion>& conv) {
+  p::SamplesMsg m{};
+  m.h.frame_index = frame_index;
+  m.h.heading_turns = heading_turns;
+  for (int k = 0; k < fw::kCarriers; ++k)
+    if (locked[k]) m.h.lock_bits = static_cast<uint8_t>(m.h.lock_bits | (1u << k));
+  if (conv.size() > p::kMaxBlockCodes)
+    throw StimulusError("frame " + std::to_string(frame_index) + " has " +
+                        std::to_string(conv.size()) + " conversions; a SAMPLES block holds " +
+                        std::to_string(p::kMaxBlockCodes));
+  m.h.count = static_cast<uint8_t>(conv.size());
+  for (uint8_t i = 0; i < conv.size(); ++i) {
+    if (conv[i].channel != fw::conversion_channel(i))
+      throw StimulusError("frame " + std::to_string(frame_index) + ": conversion " +
+                          std::to_string(i) + " is channel " + std::to_string(conv[i].channel) +
+                          "; the firmware's schedule expects channel " +
+                          std::to_string(fw::conversion_channel(i)) +
+                          " (this ADC schedule cannot be streamed to a board)");
+    m.codes[i] = conv[i].code;
+  }
+  return m;
+}
+
 proto::CarrierResult golden_carrier(const Stimulus& s, size_t frame, int carrier) {
   return carrier_of_row(s.golden.data.data() + frame * s.golden.columns.size(), carrier);
 }

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "dsp/chain.hpp"
 #include "firmware/core/protocol.hpp"
 #include "sim/firmware_setup.hpp"
 #include "sim/frames.hpp"
@@ -54,6 +55,13 @@ Stimulus load_stimulus(const std::string& dir);
 // set's folder name, made unique within the run ("robot", "robot-2", in order), since two sets
 // of one scenario name, or two folders of one name, must not overwrite each other's frame log.
 std::vector<std::string> set_output_names(const std::vector<std::string>& dirs);
+
+// The SAMPLES block of one frame computed on the host (a chain's conversions in time order, the
+// lock flags, the heading): throws StimulusError naming the frame if the conversions are not in
+// the firmware's schedule (conversion i on channel i mod 6) or more than a block holds.
+proto::SamplesMsg samples_block(uint32_t frame_index, uint32_t heading_turns,
+                                const bool locked[fw::kCarriers],
+                                const std::vector<ChainConversion>& conversions);
 
 // The golden frame of block i as a FRAME's carrier results (the fields the harness compares).
 proto::CarrierResult golden_carrier(const Stimulus& s, size_t frame, int carrier);

@@ -14,10 +14,11 @@
 #include <sstream>
 
 #include "firmware/core/protocol.hpp"
-#include "firmware/core/schedule.hpp"
 #include "hil/board_link.hpp"
+#include "hil/frame_compare.hpp"
+#include "hil/harness.hpp"
 #include "hil/session.hpp"
-#include "hil/vboard.hpp"
+#include "hil/stimulus.hpp"
 #include "sim/frames.hpp"
 #include "sim/robot_loop.hpp"
 #include "sim/vector_set.hpp"
@@ -182,80 +183,47 @@ std::string compare_set(const std::string& dir, const RobotRun& run) {
   return differ == 0 ? "" : std::to_string(differ) + " frames differ";
 }
 
-// (c) The firmware on a board in the loop: the virtual board (hil/vboard.hpp) running the ELF, or
-// a real Mega on a serial port, in HIL lockstep through hil::Session. Each frame's SAMPLES block
-// (the chain's 60 codes, the lock bits, the Eq. 19 heading) goes out, the board's FRAME closes
-// the loop. The host core computes the same frame beside it, so every frame is also checked bit
-// for bit against the simulation.
-struct BoardLink {
-  std::unique_ptr<hil::VBoard> vboard;
-  std::unique_ptr<hil::Transport> transport;
+// (c) The firmware on a board in the loop, in HIL lockstep (hil/board_link, hil/harness): each
+// frame's SAMPLES block (the chain's 60 codes, the lock bits, the Eq. 19 heading) goes out, the
+// board's FRAME closes the loop. The host core computes the same frame beside it, so every frame
+// is also checked bit for bit against the simulation (hil/frame_compare).
+struct BoardFeedback {
+  hil::BoardLink link;
   std::unique_ptr<hil::Session> session;
-  std::string name;
   fw::PipelineConfig config{};
   size_t frames = 0, mismatches = 0;
   int64_t first_mismatch = -1;
   std::chrono::milliseconds timeout{5000};
 };
 
-void open_board(BoardLink& b, const RobotOpts& o, const fw::PipelineConfig& cfg) {
+void open_board(BoardFeedback& b, const RobotOpts& o, const fw::PipelineConfig& cfg) {
   hil::BoardLinkOptions bo;
   bo.port = o.port;
   bo.vboard_elf = o.board_elf;
   bo.wait_for_client = true;
-  hil::BoardLink link = hil::open_board_link(bo);
-  b.vboard = std::move(link.vboard);
-  b.transport = std::move(link.transport);
-  b.name = link.name;
-  const hil::HandshakeTiming timing = link.timing;
-  b.session = std::make_unique<hil::Session>(*b.transport, b.name);
-  b.session->handshake(timing);
-  b.session->set_mode(proto::kModeIdle, true);
+  b.link = hil::open_board_link(bo);
+  b.session = std::make_unique<hil::Session>(*b.link.transport, b.link.name);
+  b.session->handshake(b.link.timing);
   proto::DeviceConfig dc = proto::default_device_config();
   dc.pipeline = cfg;
   dc.heading_source = proto::kHeadingFromHost;
   dc.boot_mode = proto::kModeIdle;
-  b.session->set_config(dc);
-  b.session->set_mode(proto::kModeHilLockstep, true);
+  hil::start_lockstep(*b.session, dc);
   b.config = cfg;
 }
 
-std::vector<int64_t> board_frame(BoardLink& b, int64_t k, const std::vector<ChainConversion>& conv,
-                                 const bool* locked, uint32_t heading) {
-  proto::SamplesMsg m{};
-  m.h.frame_index = static_cast<uint32_t>(k);
-  m.h.heading_turns = heading;
-  m.h.lock_bits = static_cast<uint8_t>((locked[0] ? 1 : 0) | (locked[1] ? 2 : 0));
-  if (conv.size() > proto::kMaxBlockCodes)
-    throw std::runtime_error("frame " + std::to_string(k) + " has " + std::to_string(conv.size()) +
-                             " conversions; a SAMPLES block holds " +
-                             std::to_string(proto::kMaxBlockCodes));
-  m.h.count = static_cast<uint8_t>(conv.size());
-  for (uint8_t i = 0; i < conv.size(); ++i) {
-    if (conv[i].channel != fw::conversion_channel(i))
-      throw std::runtime_error("frame " + std::to_string(k) + ": conversion " + std::to_string(i) +
-                               " is channel " + std::to_string(conv[i].channel) +
-                               "; the firmware's schedule expects channel i mod 6 (the sensor "
-                               "scenario's ADC schedule cannot be streamed to a board)");
-    m.codes[i] = conv[i].code;
-  }
+std::vector<int64_t> board_frame(BoardFeedback& b, int64_t k,
+                                 const std::vector<ChainConversion>& conv, const bool* locked,
+                                 uint32_t heading) {
+  const proto::SamplesMsg m = hil::samples_block(static_cast<uint32_t>(k), heading, locked, conv);
   const std::optional<proto::FrameMsg> f = b.session->exchange(m, b.timeout);
   if (!f)
-    throw std::runtime_error(b.name + ": no FRAME for frame " + std::to_string(k) + " within " +
-                             std::to_string(b.timeout.count()) +
+    throw std::runtime_error(b.link.name + ": no FRAME for frame " + std::to_string(k) +
+                             " within " + std::to_string(b.timeout.count()) +
                              " ms (link lost or board stopped)");
   std::vector<int64_t> row = sim::frame_row(b.config, k, conv, locked, heading);  // host core
-  bool same = static_cast<uint32_t>(row[1]) == f->heading_turns;
-  for (int c = 0; c < fw::kCarriers; ++c) {
-    const proto::CarrierResult& r = f->carrier[c];
-    const int64_t got[5] = {r.flags, r.s_phi_q29, r.s_psi_q29, r.x_um, r.y_um};
-    const char* names[5] = {"flags", "s_phi_q29", "s_psi_q29", "x_um", "y_um"};
-    for (int i = 0; i < 5; ++i) {
-      int64_t& cell = row[sim::frames_col(c, names[i])];
-      same = same && cell == got[i];
-      cell = got[i];  // the loop runs on the board's numbers
-    }
-  }
+  const bool same = hil::compare_frame(static_cast<uint32_t>(k), row, *f).empty();
+  hil::put_compared_fields(*f, row);  // the loop runs on the board's numbers
   ++b.frames;
   if (!same) {
     ++b.mismatches;
@@ -312,7 +280,7 @@ int run_sim_robot(const RobotOpts& o) {
     };
   }
   RobotRun run;
-  BoardLink board;
+  BoardFeedback board;
   RobotRun sim_run;  // board feedback: the same loop on the host core, for comparison
   try {
     if (r.feedback == Feedback::Board) {
@@ -331,7 +299,7 @@ int run_sim_robot(const RobotOpts& o) {
     run = run_robot(r, have_sensor ? &sensor : nullptr, ro);
     if (r.feedback == Feedback::Board) {
       board.session->set_mode(proto::kModeIdle, false);
-      if (board.vboard) board.vboard->stop();
+      if (board.link.vboard) board.link.vboard->stop();
       RobotScenario rs = r;
       rs.feedback = Feedback::HyperCube;
       RunOptions so;
@@ -353,7 +321,7 @@ int run_sim_robot(const RobotOpts& o) {
       const Vec3 d = run.frames[k].truth - sim_run.frames[k].truth;
       max_diff = std::max(max_diff, std::hypot(d[0], d[1]));
     }
-    board_json = {{"board", board.name},
+    board_json = {{"board", board.link.name},
                   {"frames", board.frames},
                   {"frames_differing_from_host_core", board.mismatches},
                   {"first_differing_frame", board.first_mismatch},
@@ -393,7 +361,7 @@ int run_sim_robot(const RobotOpts& o) {
   print_summary(run);
   if (!board_json.is_null()) {
     std::printf("  board %s: %zu frames in lockstep, %zu differ from the host core%s\n",
-                board.name.c_str(), board.frames, board.mismatches,
+                board.link.name.c_str(), board.frames, board.mismatches,
                 board.mismatches
                     ? (" (first: frame " + std::to_string(board.first_mismatch) + ")").c_str()
                     : " (bit-exact)");
