@@ -149,8 +149,34 @@ static const uint8_t kConfigPartBytes = kDeviceConfigLen / kConfigParts;  // 26
 static const uint8_t kSetConfigLen = 1 + kConfigPartBytes;                // 27
 static const uint8_t kCommitConfigLen = 2;
 static const uint8_t kConfigResultLen = 6;
-// STATUS: a 72-byte record of counters, read in kStatusParts halves.
-static const uint8_t kStatusRecordLen = 72;
+// STATUS: a record of counters (StatusMsg, docs/protocol.md section 5), X(wire type, name) in
+// wire order: the struct, put_status_record(), read_status_record() and kStatusRecordLen are
+// generated from the list. Read in kStatusParts halves.
+#define HC_PROTO_STATUS_FIELDS(X)                                                          \
+  X(u32, uptime_ms)                                                                        \
+  X(u8, mode)                                                                              \
+  X(u8, eeprom_status)                                                                     \
+  X(u16, fifo_level) /* codes */                                                           \
+  X(u32, frames_sent)                                                                      \
+  X(u32, blocks_received)                                                                  \
+  X(u32, max_cycles) /* worst frame processing time since reset, CPU cycles */             \
+  X(u32, rx_ok)      /* rx_ok .. rx_bad_length: the board's Decoder counters */            \
+  X(u32, rx_crc)                                                                           \
+  X(u32, rx_truncated)                                                                     \
+  X(u32, rx_malformed)                                                                     \
+  X(u32, rx_oversized)                                                                     \
+  X(u32, rx_unknown_type)                                                                  \
+  X(u32, rx_bad_length)                                                                    \
+  X(u32, block_gaps) /* SAMPLES frame_index gaps (missing blocks) */                       \
+  X(u32, fifo_underruns)                                                                   \
+  X(u32, fifo_overflows)                                                                   \
+  X(u32, tx_drops)        /* board messages not sent: the transmit buffer was full */      \
+  X(u32, rx_overruns)     /* received bytes lost: receive ring full or hardware overrun */ \
+  X(u32, heading_ignored) /* frames whose host heading differed from the fixed one used */
+#define HC_PROTO_DECLARE_FIELD(T, name) wire_##T name;
+#define HC_PROTO_FIELD_BYTES(T, name) +kWireBytes_##T
+static const uint8_t kStatusRecordLen = 0 HC_PROTO_STATUS_FIELDS(HC_PROTO_FIELD_BYTES);
+static_assert(kStatusRecordLen == 72, "the STATUS record is 72 bytes (docs/protocol.md)");
 static const uint8_t kStatusParts = 2;
 static const uint8_t kStatusPartBytes = kStatusRecordLen / kStatusParts;  // 36
 static const uint8_t kGetStatusLen = 1;
@@ -317,20 +343,7 @@ struct NakMsg {
 };
 
 struct StatusMsg {  // counters are saturating, never wrap
-  uint32_t uptime_ms;
-  uint8_t mode;
-  uint8_t eeprom_status;
-  uint16_t fifo_level;  // codes
-  uint32_t frames_sent;
-  uint32_t blocks_received;
-  uint32_t max_cycles;  // worst frame processing time since reset, CPU cycles
-  uint32_t rx_ok, rx_crc, rx_truncated, rx_malformed, rx_oversized, rx_unknown_type,
-      rx_bad_length;    // the board's Decoder counters
-  uint32_t block_gaps;  // SAMPLES frame_index gaps (missing blocks)
-  uint32_t fifo_underruns, fifo_overflows;
-  uint32_t tx_drops;         // board messages not sent because the transmit buffer was full
-  uint32_t rx_overruns;      // received bytes lost: receive ring full or hardware overrun
-  uint32_t heading_ignored;  // frames whose host heading differed from the fixed one used
+  HC_PROTO_STATUS_FIELDS(HC_PROTO_DECLARE_FIELD)
 };
 
 struct GetStatusMsg {
@@ -373,9 +386,6 @@ struct StatusPart {  // board -> host: one half of the STATUS record
   X(i32, s_psi_q29)                \
   X(i32, x_um) /* after Eq. 19 */  \
   X(i32, y_um)
-
-#define HC_PROTO_DECLARE_FIELD(T, name) wire_##T name;
-#define HC_PROTO_FIELD_BYTES(T, name) +kWireBytes_##T
 
 struct CarrierResult {
   HC_PROTO_CARRIER_FIELDS(HC_PROTO_DECLARE_FIELD)
@@ -468,26 +478,9 @@ inline void put_device_config(const DeviceConfig& c, uint8_t* p) {
 
 // The STATUS record: the 72 bytes of docs/protocol.md §5, sent in two halves.
 inline void put_status_record(const StatusMsg& m, uint8_t* p) {
-  p = put_u32(p, m.uptime_ms);
-  p = put_u8(p, m.mode);
-  p = put_u8(p, m.eeprom_status);
-  p = put_u16(p, m.fifo_level);
-  p = put_u32(p, m.frames_sent);
-  p = put_u32(p, m.blocks_received);
-  p = put_u32(p, m.max_cycles);
-  p = put_u32(p, m.rx_ok);
-  p = put_u32(p, m.rx_crc);
-  p = put_u32(p, m.rx_truncated);
-  p = put_u32(p, m.rx_malformed);
-  p = put_u32(p, m.rx_oversized);
-  p = put_u32(p, m.rx_unknown_type);
-  p = put_u32(p, m.rx_bad_length);
-  p = put_u32(p, m.block_gaps);
-  p = put_u32(p, m.fifo_underruns);
-  p = put_u32(p, m.fifo_overflows);
-  p = put_u32(p, m.tx_drops);
-  p = put_u32(p, m.rx_overruns);
-  put_u32(p, m.heading_ignored);
+#define HC_PROTO_PUT_FIELD(T, name) p = put_##T(p, m.name);
+  HC_PROTO_STATUS_FIELDS(HC_PROTO_PUT_FIELD)
+#undef HC_PROTO_PUT_FIELD
 }
 
 // SAMPLES payload length for count codes: 10 + ceil(10 count / 8).
@@ -1165,26 +1158,11 @@ inline bool parse_status(const uint8_t* p, uint16_t len, StatusPart* m) {
 
 // The whole 72-byte record (both parts put together) into its fields.
 inline void read_status_record(const uint8_t* p, StatusMsg* m) {
-  m->uptime_ms = get_u32(p);
-  m->mode = p[4];
-  m->eeprom_status = p[5];
-  m->fifo_level = get_u16(p + 6);
-  m->frames_sent = get_u32(p + 8);
-  m->blocks_received = get_u32(p + 12);
-  m->max_cycles = get_u32(p + 16);
-  m->rx_ok = get_u32(p + 20);
-  m->rx_crc = get_u32(p + 24);
-  m->rx_truncated = get_u32(p + 28);
-  m->rx_malformed = get_u32(p + 32);
-  m->rx_oversized = get_u32(p + 36);
-  m->rx_unknown_type = get_u32(p + 40);
-  m->rx_bad_length = get_u32(p + 44);
-  m->block_gaps = get_u32(p + 48);
-  m->fifo_underruns = get_u32(p + 52);
-  m->fifo_overflows = get_u32(p + 56);
-  m->tx_drops = get_u32(p + 60);
-  m->rx_overruns = get_u32(p + 64);
-  m->heading_ignored = get_u32(p + 68);
+#define HC_PROTO_GET_FIELD(T, name) \
+  m->name = get_##T(p);             \
+  p += kWireBytes_##T;
+  HC_PROTO_STATUS_FIELDS(HC_PROTO_GET_FIELD)
+#undef HC_PROTO_GET_FIELD
 }
 
 inline bool parse_frame(const uint8_t* p, uint16_t len, FrameMsg* m) {
