@@ -60,8 +60,10 @@
 // instructions on the AVR (GCC and clang; other compilers just decide for themselves).
 #if defined(__GNUC__) || defined(__clang__)
 #define HC_PROTO_NOINLINE __attribute__((noinline))
+#define HC_PROTO_ALWAYS_INLINE inline __attribute__((always_inline))
 #else
 #define HC_PROTO_NOINLINE
+#define HC_PROTO_ALWAYS_INLINE inline
 #endif
 
 namespace hc {
@@ -447,7 +449,9 @@ inline uint8_t* put_u32(uint8_t* p, uint32_t v) {
   p[3] = static_cast<uint8_t>(v >> 24);
   return p + 4;
 }
-inline uint8_t* put_i32(uint8_t* p, int32_t v) {
+// Always inlined: the field lists' i32 fields go through it, and avr-gcc -Os would otherwise
+// keep it out of line and call it from encode_frame()'s hot path.
+HC_PROTO_ALWAYS_INLINE uint8_t* put_i32(uint8_t* p, int32_t v) {
   return put_u32(p, i32_bits(v));
 }
 
