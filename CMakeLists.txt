@@ -48,6 +48,7 @@ if(HC_BUILD_BENCH)
 endif()
 
 add_subdirectory(dsp)
+add_subdirectory(plot)
 add_subdirectory(sim)
 if(HC_CHAIN_ONLY)
   add_subdirectory(tools)

@@ -23,3 +23,4 @@ add_custom_command(OUTPUT ${HC_MONITOR_ASSETS_CPP}
                    COMMENT "embedding web/monitor/ in the monitor" VERBATIM)
 target_sources(hc_hil PRIVATE ${HC_MONITOR_ASSETS_CPP})
 target_link_libraries(hc_hil PRIVATE PkgConfig::HTTPLIB)
+add_subdirectory(report)  # the outputs of a HIL run (hil/report)

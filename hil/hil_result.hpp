@@ -1,5 +1,5 @@
 // HilResult: everything one HIL run of one vector set established, for the console summary,
-// the JSON summary, the JUnit XML and the HTML report (tools/hil_report.hpp). Plain data.
+// the JSON summary, the JUnit XML and the HTML report (hil/report/report.hpp). Plain data.
 //
 // Verdicts and exit codes of `hypercube hil` (the worst over all sets, in this order):
 //   5 link      the link failed (handshake, disconnect) or frames were lost that the link

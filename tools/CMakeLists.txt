@@ -1,12 +1,11 @@
-# `hypercube gen` and `hypercube verify` (and the plots' atomic file writes), also linked alone
+# `hypercube gen` and `hypercube verify`, also linked alone
 # into hc_gen and hc_verify: the chain, the vector-set code and the firmware core, nothing of the
 # HIL or plotting (the cross build's vector suite, preset aarch64).
 set(HC_VECTORS_CMD_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/vectors_cmd.cpp
-                           ${CMAKE_CURRENT_SOURCE_DIR}/numeric_options.cpp
-                           ${CMAKE_CURRENT_SOURCE_DIR}/plot.cpp)
+                           ${CMAKE_CURRENT_SOURCE_DIR}/numeric_options.cpp)
 add_library(hc_vectors_cmd OBJECT ${HC_VECTORS_CMD_SOURCES})
 target_include_directories(hc_vectors_cmd PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hc_vectors_cmd PUBLIC hc_dsp hc_sim CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(hc_vectors_cmd PUBLIC hc_dsp hc_sim hc_plot CLI11::CLI11 nlohmann_json::nlohmann_json
                                      PRIVATE hc_warnings)
 foreach(name gen verify)
   add_executable(hc_${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}_main/${name}_main.cpp)
@@ -25,7 +24,7 @@ if(NOT HC_CHAIN_ONLY)
   target_link_libraries(hypercube PRIVATE hc_vectors_cmd hc_dsp hc_sim CLI11::CLI11
                                           nlohmann_json::nlohmann_json hc_warnings)
   if(TARGET hc_hil)
-    target_link_libraries(hypercube PRIVATE hc_hil)
+    target_link_libraries(hypercube PRIVATE hc_hil hc_hil_report)
   endif()
 endif()
 # The chain's digests alone (tools/test.sh's determinism check across compilers and -O levels).

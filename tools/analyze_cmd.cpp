@@ -12,17 +12,17 @@
 
 #include "hil/harness.hpp"
 #include "hil/recording.hpp"
+#include "hil/report/frame_log.hpp"
 #include "hil/stimulus.hpp"
+#include "plot/plot.hpp"
 #include "sim/analyze.hpp"
 #include "sim/calibrate.hpp"
 #include "sim/frames.hpp"
 #include "sim/input_file.hpp"
 #include "sim/vector_set.hpp"
 #include "tools/command.hpp"
-#include "tools/hil_report.hpp"
 #include "tools/mocap_options.hpp"
 #include "tools/numeric_options.hpp"
-#include "tools/plot.hpp"
 
 namespace fs = std::filesystem;
 
@@ -120,7 +120,7 @@ sim::Analysis load_frame_log(const std::string& text, const AnalyzeOpts& o,
     }
   } else {
     try {
-      records = parse_frame_log(text, o.input);
+      records = hil::report::parse_frame_log(text, o.input);
     } catch (const std::invalid_argument& e) {
       throw sim::AnalyzeError(e.what());
     }
@@ -226,14 +226,14 @@ std::vector<std::string> write_track(const std::string& dir, const std::string& 
               "," + num(t.y_ref_m[i]) + "," + num(1e3 * s.ex[i]) + "," + num(1e3 * s.ey[i]) + "," +
               num(1e3 * s.e[i]) + "\n";
   }
-  write_file_atomic(d + "series.csv", series);
+  plot::write_file_atomic(d + "series.csv", series);
   files.push_back(rel("series.csv"));
   const bool have_acf = !s.acf_x.r.empty() && !s.acf_y.r.empty();
   if (have_acf) {
     std::string acf = "lag_s,r_x,r_y\n";
     for (size_t k = 0; k < s.acf_x.r.size(); ++k)
       acf += num(s.acf_x.lag_s[k]) + "," + num(s.acf_x.r[k]) + "," + num(s.acf_y.r[k]) + "\n";
-    write_file_atomic(d + "acf.csv", acf);
+    plot::write_file_atomic(d + "acf.csv", acf);
     files.push_back(rel("acf.csv"));
   }
   for (const auto& [axis, h] : {std::pair<const char*, const sim::Histogram*>{"x", &s.hist_x},
@@ -242,7 +242,7 @@ std::vector<std::string> write_track(const std::string& dir, const std::string& 
     for (size_t i = 0; i < h->counts.size(); ++i)
       csv += num(1e3 * h->centre(i)) + "," + std::to_string(h->counts[i]) + "," +
              num(h->gaussian[i]) + "\n";
-    write_file_atomic(d + "hist_" + axis + ".csv", csv);
+    plot::write_file_atomic(d + "hist_" + axis + ".csv", csv);
     files.push_back(rel(std::string("hist_") + axis + ".csv"));
   }
 
@@ -325,7 +325,7 @@ std::vector<std::string> write_track(const std::string& dir, const std::string& 
   for (const auto& p : plots) {
     const std::string file = d + p.name + "." + format;
     const std::string err =
-        format == "svg" ? gnuplot_svg(file, p.script) : gnuplot_png(file, p.script);
+        format == "svg" ? plot::gnuplot_svg(file, p.script) : plot::gnuplot_png(file, p.script);
     if (!err.empty()) {
       std::fprintf(stderr, "hypercube analyze: warning: %s\n", err.c_str());
       continue;
@@ -399,7 +399,7 @@ int run_analyze(const AnalyzeOpts& o) {
       }
       summary["files"] = files;
       // Last, so a summary.json present means every file listed in it was written.
-      write_file_atomic(o.out + "/summary.json", summary.dump(1) + "\n");
+      plot::write_file_atomic(o.out + "/summary.json", summary.dump(1) + "\n");
       std::printf("wrote %s/summary.json and %zu files\n", o.out.c_str(), files.size());
     } catch (const std::exception& e) {
       std::fprintf(stderr, "hypercube analyze: %s\n", e.what());

@@ -8,8 +8,8 @@
 #include <string>
 
 #include "hil/board_config.hpp"
+#include "plot/plot.hpp"
 #include "tools/command.hpp"
-#include "tools/plot.hpp"
 
 namespace hc::tools {
 
@@ -55,7 +55,7 @@ int run_status(const BoardOpts& o) {
       std::cout << text;
       return 0;
     }
-    write_file_atomic(o.json, text);
+    plot::write_file_atomic(o.json, text);
   }
   const auto& h = r.info.hello;
   std::printf("board %s\n", b.name().c_str());
@@ -98,7 +98,7 @@ int run_pull(const BoardOpts& o) {
                                  {"configuration_crc", hex16(r.crc)}};
   nlohmann::json j = sim::calibration_to_json(hil::calibration_of(r.config.config, source));
   for (auto& c : j["carriers"]) c.erase("fit");  // a stored configuration has no fit statistics
-  write_file_atomic(o.out, j.dump(2) + "\n");
+  plot::write_file_atomic(o.out, j.dump(2) + "\n");
   std::fprintf(stderr, "board: stored configuration (CRC %s, z_um %d) -> %s\n",
                hex16(r.crc).c_str(), r.config.config.pipeline.z_um, o.out.c_str());
   return 0;

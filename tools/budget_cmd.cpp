@@ -6,11 +6,11 @@
 #include <cstdio>
 #include <memory>
 
+#include "plot/plot.hpp"
 #include "sim/budget.hpp"
 #include "sim/scenario.hpp"
 #include "tools/command.hpp"
 #include "tools/numeric_options.hpp"
-#include "tools/plot.hpp"
 
 namespace hc::tools {
 
@@ -48,7 +48,7 @@ int run_budget(const BudgetOpts& o) {
     std::printf("  %-22s %9.3f %9.3f %7zu  %s\n", t.source.c_str(), t.sigma_x_m * 1e3,
                 t.sigma_y_m * 1e3, t.frames, t.method.c_str());
   }
-  if (!o.json.empty()) write_file_atomic(o.json, sim::budget_json(r).dump(2) + "\n");
+  if (!o.json.empty()) plot::write_file_atomic(o.json, sim::budget_json(r).dump(2) + "\n");
   return 0;
 }
 

@@ -12,6 +12,7 @@
 #include <optional>
 #include <sstream>
 
+#include "plot/plot.hpp"
 #include "sim/calibrate.hpp"
 #include "sim/eq1_fit.hpp"
 #include "sim/input_file.hpp"
@@ -19,7 +20,6 @@
 #include "tools/command.hpp"
 #include "tools/mocap_options.hpp"
 #include "tools/numeric_options.hpp"
-#include "tools/plot.hpp"
 
 namespace hc::tools {
 
@@ -171,7 +171,7 @@ int run_calibrate(const CalibrateOpts& o) {
   try {
     // What is written must be what load_calibration_file accepts.
     sim::calibration_from_json(j, o.out);
-    write_file_atomic(o.out, j.dump(2) + "\n");
+    plot::write_file_atomic(o.out, j.dump(2) + "\n");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hypercube calibrate: %s\n", e.what());
     return 2;

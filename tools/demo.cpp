@@ -12,8 +12,8 @@
 
 #include "dsp/chain.hpp"
 #include "dsp/chain_ref.hpp"
+#include "plot/plot.hpp"
 #include "sim/optics.hpp"
-#include "tools/plot.hpp"
 
 namespace hc::tools {
 
@@ -211,9 +211,9 @@ int run_demo(const DemoOptions& o) {
     sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     sum.run_s = run_s;
     const std::string base = o.out_dir + "/" + s.name;
-    write_file_atomic(base + "_conversions.csv", conv_csv.str());
-    write_file_atomic(base + "_frames.csv", frame_csv.str());
-    write_file_atomic(base + "_pll_trace.csv", trace_csv.str());
+    plot::write_file_atomic(base + "_conversions.csv", conv_csv.str());
+    plot::write_file_atomic(base + "_frames.csv", frame_csv.str());
+    plot::write_file_atomic(base + "_pll_trace.csv", trace_csv.str());
 
     const double n = double(std::max<size_t>(sum.frames_compared, 1));
     std::printf("%s\n", s.title.c_str());
@@ -247,7 +247,7 @@ int run_demo(const DemoOptions& o) {
         o.duration_s, o.duration_s / std::max(run_s, 1e-9), sum.seconds);
 
     const std::string lock_png = base + "_pll_lock.png";
-    std::string err = gnuplot_png(
+    std::string err = plot::gnuplot_png(
         lock_png,
         "set datafile separator ','\nset multiplot layout 2,1 title '" + s.title +
             ": PLL lock transient'\nset xrange [0:60]\nset grid\nset ylabel 'NCO - nominal (Hz)'\n"
@@ -260,7 +260,7 @@ int run_demo(const DemoOptions& o) {
             "0.6 w l dt 2 t 'assert', 0.3 w l dt 3 t 'deassert'\nunset multiplot");
     if (!err.empty()) std::fprintf(stderr, "warning: %s\n", err.c_str());
     const std::string ratio_png = base + "_ratios.png";
-    err = gnuplot_png(
+    err = plot::gnuplot_png(
         ratio_png,
         "set datafile separator ','\nset grid\nset xlabel 'time (s)'\nset ylabel 'ratio'\n"
         "set title '" +

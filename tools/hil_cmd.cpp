@@ -23,16 +23,18 @@
 #include "hil/harness.hpp"
 #include "hil/open_transport.hpp"
 #include "hil/pty_transport.hpp"
+#include "hil/report/report.hpp"
 #include "hil/session.hpp"
 #include "hil/stimulus.hpp"
 #include "hil/vboard.hpp"
 #include "tools/command.hpp"
-#include "tools/hil_report.hpp"
 #include "tools/numeric_options.hpp"
 
 namespace hc::tools {
 
 namespace {
+
+using namespace hil::report;  // the run's outputs (hil/report/report.hpp)
 
 volatile std::sig_atomic_t g_stop = 0;
 extern "C" void on_stop_signal(int) {

@@ -7,11 +7,11 @@
 #include <filesystem>
 #include <memory>
 
+#include "plot/plot.hpp"
 #include "sim/mocap.hpp"
 #include "sim/vector_set.hpp"
 #include "tools/command.hpp"
 #include "tools/numeric_options.hpp"
-#include "tools/plot.hpp"
 
 namespace hc::tools {
 
@@ -38,7 +38,7 @@ int run_mocap_sim(MocapSimOpts o) {
   }
   o.sim.drift = 1e-6 * o.drift_ppm;
   o.sim.noise_m = 1e-3 * o.noise_mm;
-  write_file_atomic(o.out, sim::simulate_mocap_csv(t, x, y, h, o.sim));
+  plot::write_file_atomic(o.out, sim::simulate_mocap_csv(t, x, y, h, o.sim));
   // A recording of the set (record --drive): frame n's centre is board time 0.01 n - 0.005
   // and set time t_us of frame n = 0.01 n + 0.005 (the 100 Hz grid), 10 ms apart.
   std::printf(

@@ -19,12 +19,12 @@
 #include "hil/harness.hpp"
 #include "hil/session.hpp"
 #include "hil/stimulus.hpp"
+#include "plot/plot.hpp"
 #include "sim/frames.hpp"
 #include "sim/robot_loop.hpp"
 #include "sim/vector_set.hpp"
 #include "tools/command.hpp"
 #include "tools/numeric_options.hpp"
-#include "tools/plot.hpp"
 
 namespace hc::tools {
 
@@ -341,17 +341,17 @@ int run_sim_robot(const RobotOpts& o) {
   fs::remove_all(tmp);
   fs::create_directories(tmp);
   try {
-    write_file_atomic(tmp + "/frames.csv", frames_csv(run));
+    plot::write_file_atomic(tmp + "/frames.csv", frames_csv(run));
     nlohmann::json j = summary_json(run);
     if (!board_json.is_null()) j["board"] = board_json;
-    write_file_atomic(tmp + "/summary.json", j.dump(1) + "\n");
+    plot::write_file_atomic(tmp + "/summary.json", j.dump(1) + "\n");
     const std::string plot = tmp + "/robot." + o.format;
     const std::string script = plot_script(run);
     const std::string err =
-        o.format == "svg" ? gnuplot_svg(plot, script) : gnuplot_png(plot, script);
+        o.format == "svg" ? plot::gnuplot_svg(plot, script) : plot::gnuplot_png(plot, script);
     if (!err.empty()) std::fprintf(stderr, "%s: warning: %s\n", who, err.c_str());
     fs::remove(tmp + "/robot." + o.format + ".gp");
-    write_file_atomic(tmp + "/robot.gp", script);
+    plot::write_file_atomic(tmp + "/robot.gp", script);
   } catch (...) {
     fs::remove_all(tmp);
     throw;

@@ -13,10 +13,10 @@
 #include <stdexcept>
 #include <thread>
 
+#include "plot/plot.hpp"
 #include "sim/generate.hpp"
 #include "sim/scenario.hpp"
 #include "sim/vector_set.hpp"
-#include "tools/plot.hpp"
 
 namespace hc::tools {
 
@@ -188,8 +188,8 @@ int run_verify(const VerifyOptions& o) {
     }
   }
   try {
-    if (!o.junit.empty()) write_file_atomic(o.junit, sim::junit_xml(reports));
-    if (!o.json.empty()) write_file_atomic(o.json, sim::reports_json(reports).dump(2) + "\n");
+    if (!o.junit.empty()) plot::write_file_atomic(o.junit, sim::junit_xml(reports));
+    if (!o.json.empty()) plot::write_file_atomic(o.json, sim::reports_json(reports).dump(2) + "\n");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hypercube verify: %s\n", e.what());
     return 2;

@@ -1,4 +1,4 @@
-// HilReport (tools/hil_report): the outputs of a `hypercube hil` run, from synthetic results of
+// The HIL report (hil/report): the outputs of a `hypercube hil` run, from synthetic results of
 // four kinds of set: one that passes, one whose frames differ from the golden frames, a real-time
 // one whose period is off, and a fault-injection one that lost frames (all accounted for).
 #include <gtest/gtest.h>
@@ -11,7 +11,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "tools/hil_report.hpp"
+#include "hil/report/report.hpp"
 
 namespace fs = std::filesystem;
 using hc::hil::FrameRecord;
@@ -268,7 +268,7 @@ bool have_gnuplot() {
 }  // namespace
 
 TEST(HilReportTest, SetJsonHasEveryFigureButNoPerFrameArrays) {
-  const json j = hc::tools::set_result_json(realtime());
+  const json j = hc::hil::report::set_result_json(realtime());
   EXPECT_EQ(j["name"], "lighting_dark");
   EXPECT_EQ(j["mode"], "realtime");
   EXPECT_EQ(j["verdict"], "timing");
@@ -304,7 +304,7 @@ TEST(HilReportTest, SetJsonHasEveryFigureButNoPerFrameArrays) {
 }
 
 TEST(HilReportTest, SetJsonNamesDivergencesAndLostFramesByReason) {
-  const json m = hc::tools::set_result_json(mismatching());
+  const json m = hc::hil::report::set_result_json(mismatching());
   EXPECT_EQ(m["bit_exact"]["frames_mismatched"], 2);
   EXPECT_EQ(m["bit_exact"]["first_divergence"]["frame"], 23);
   EXPECT_EQ(m["bit_exact"]["first_divergence"]["field"], "c0_x_um");
@@ -313,7 +313,7 @@ TEST(HilReportTest, SetJsonNamesDivergencesAndLostFramesByReason) {
   EXPECT_EQ(m["bit_exact"]["divergences"].size(), 2u);
   EXPECT_EQ(m["checks"]["bit_exact"]["status"], "fail");
 
-  const json f = hc::tools::set_result_json(fault_injection());
+  const json f = hc::hil::report::set_result_json(fault_injection());
   EXPECT_EQ(f["link"]["frames_lost"], 4);
   EXPECT_EQ(f["link"]["frames_lost_accounted"], 4);
   EXPECT_EQ(f["link"]["frames_lost_unaccounted"], 0);
@@ -331,7 +331,7 @@ TEST(HilReportTest, SummaryIsTheWorstVerdictAndMarksAnUnfinishedSet) {
   sets.back().complete = false;
   const json run = {{"command", "hypercube hil --vboard fw.elf xy_table"}, {"host", "ci"}};
   const fs::path d = fresh_dir("summary");
-  hc::tools::write_summary(d.string(), sets, run);
+  hc::hil::report::write_summary(d.string(), sets, run);
   const json j = json::parse(read(d / "summary.json"));
   EXPECT_EQ(j["format"], "hypercube-hil-summary");
   EXPECT_EQ(j["run"], run);
@@ -347,13 +347,13 @@ TEST(HilReportTest, SummaryIsTheWorstVerdictAndMarksAnUnfinishedSet) {
   sets.back().complete = true;
   json fin = run;
   fin["finished"] = "2026-01-01T00:00:00Z";
-  const json k = hc::tools::run_summary_json(sets, fin);
+  const json k = hc::hil::report::run_summary_json(sets, fin);
   EXPECT_EQ(k["verdict"], "mismatch");
   EXPECT_EQ(k["exit_code"], 1);
   EXPECT_EQ(k["complete"], true);
   EXPECT_EQ(k["verdicts"]["pass"], 2);
   // Rewritten in place (as the harness does after every set): no temporary file left behind.
-  hc::tools::write_summary(d.string(), sets, run);
+  hc::hil::report::write_summary(d.string(), sets, run);
   size_t files = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(d)) ++files;
   EXPECT_EQ(files, 1u);
@@ -363,13 +363,13 @@ TEST(HilReportTest, SummaryIsTheWorstVerdictAndMarksAnUnfinishedSet) {
 TEST(HilReportTest, LinkFailureIsTheWorstVerdict) {
   auto sets = four_sets();
   sets[2].verdict = Verdict::Link;
-  EXPECT_EQ(hc::tools::worst_verdict(sets), Verdict::Link);
-  EXPECT_EQ(hc::tools::worst_verdict({}), Verdict::Pass);
-  EXPECT_EQ(hc::tools::worst_verdict({passing(), realtime()}), Verdict::Timing);
+  EXPECT_EQ(hc::hil::report::worst_verdict(sets), Verdict::Link);
+  EXPECT_EQ(hc::hil::report::worst_verdict({}), Verdict::Pass);
+  EXPECT_EQ(hc::hil::report::worst_verdict({passing(), realtime()}), Verdict::Timing);
 }
 
 TEST(HilReportTest, JunitHasOneCasePerSetAndCheckWithFailuresAndSkips) {
-  const std::string x = hc::tools::junit_xml(four_sets());
+  const std::string x = hc::hil::report::junit_xml(four_sets());
   EXPECT_EQ(xml_problem(x), "");
   // 4 sets x 8 checks; failures: robot's bit_exact, lighting_dark's period; skipped: periods and
   // underruns in lockstep, accuracy without truth or budget, analog outside analog mode, cycles in
@@ -387,7 +387,7 @@ TEST(HilReportTest, JunitHasOneCasePerSetAndCheckWithFailuresAndSkips) {
 
   const fs::path d = fresh_dir("junit");
   const std::string path = (d / "hil.xml").string();
-  hc::tools::write_junit(path, four_sets());
+  hc::hil::report::write_junit(path, four_sets());
   EXPECT_EQ(read(path).size(), x.size());
   // Debian's Python XML parser, where it is installed, agrees (the structural check above runs
   // everywhere).
@@ -414,7 +414,7 @@ TEST(HilReportTest, JunitEscapesMarkupInNamesAndMessages) {
   s.divergences[0].field = "c0_<x>&";
   s.link.ok = false;
   s.link.failure = "board said \"<NAK>\" & left\n(port closed)\x01";
-  const std::string x = hc::tools::junit_xml({s});
+  const std::string x = hc::hil::report::junit_xml({s});
   EXPECT_EQ(xml_problem(x), "");
   EXPECT_NE(x.find("hil.a&lt;b&gt;&amp;&quot;c&apos;.lockstep.link"), std::string::npos);
   EXPECT_NE(x.find("board said &quot;&lt;NAK&gt;&quot; &amp; left&#10;(port closed)?"),
@@ -426,15 +426,15 @@ TEST(HilReportTest, CyclesOverTheBudgetThatTheHarnessDidNotJudgeAreSkippedNotPas
   SetResult s = realtime();
   s.timing.cycles_max = 18231;  // cycles_ok stays true: the harness did not judge them
   s.timing.cycles_judged = false;
-  std::string x = hc::tools::junit_xml({s});
+  std::string x = hc::hil::report::junit_xml({s});
   EXPECT_NE(x.find("<skipped message=\"not judged in this run (they include interrupts; see the "
                    "notes): max 18231 cycles"),
             std::string::npos);
   std::ostringstream o;
-  hc::tools::print_summary(o, {s});
+  hc::hil::report::print_summary(o, {s});
   EXPECT_NE(o.str().find("18231/16000 (not judged)"), std::string::npos);
   s.timing.cycles_ok = false;
-  x = hc::tools::junit_xml({s});
+  x = hc::hil::report::junit_xml({s});
   EXPECT_NE(x.find("message=\"processing over the budget: max 18231 cycles per frame (mean "
                    "15300.0), budget 16000\""),
             std::string::npos);
@@ -443,13 +443,13 @@ TEST(HilReportTest, CyclesOverTheBudgetThatTheHarnessDidNotJudgeAreSkippedNotPas
 TEST(HilReportTest, IncompleteSetOrUnexplainedVerdictIsNeverAPass) {
   SetResult s = passing();
   s.complete = false;
-  std::string x = hc::tools::junit_xml({s});
+  std::string x = hc::hil::report::junit_xml({s});
   EXPECT_EQ(count(x, "<failure "), 1u);
   EXPECT_NE(x.find("did not finish (interrupted or still running after 100 blocks)"),
             std::string::npos);
   s = passing();
   s.verdict = Verdict::Accuracy;  // but accuracy.ok says fine: the report still fails it
-  x = hc::tools::junit_xml({s});
+  x = hc::hil::report::junit_xml({s});
   EXPECT_EQ(count(x, "<failure "), 1u);
   EXPECT_NE(x.find("hil.xy_table.lockstep.verdict"), std::string::npos);
 }
@@ -457,13 +457,13 @@ TEST(HilReportTest, IncompleteSetOrUnexplainedVerdictIsNeverAPass) {
 TEST(HilReportTest, FrameLogLineIsCompleteOnDiskAfterEveryAdd) {
   const fs::path d = fresh_dir("framelog");
   const std::string path = (d / "frames.csv").string();
-  const auto cols = hc::tools::frame_log_columns();
+  const auto cols = hc::hil::report::frame_log_columns();
   ASSERT_EQ(cols.size(), 27u);  // 17 frame columns + 5 per carrier
   EXPECT_EQ(cols[3], "lost_reason");
   EXPECT_EQ(cols[17], "c0_flags");
   EXPECT_EQ(cols[26], "c1_y_um");
   {
-    hc::tools::FrameLog log(path);
+    hc::hil::report::FrameLog log(path);
     const SetResult s = fault_injection();
     for (size_t i = 0; i < 25; ++i) {
       log.add(s.records[i]);
@@ -476,7 +476,7 @@ TEST(HilReportTest, FrameLogLineIsCompleteOnDiskAfterEveryAdd) {
       while (std::getline(in, line)) lines.push_back(line);
       ASSERT_EQ(lines.size(), i + 2);
       EXPECT_EQ(csv_fields(lines.back()).size(), cols.size()) << lines.back();
-      EXPECT_EQ(lines.back(), hc::tools::frame_log_line(s.records[i]));
+      EXPECT_EQ(lines.back(), hc::hil::report::frame_log_line(s.records[i]));
     }
     EXPECT_EQ(log.lines(), 25u);
   }
@@ -512,7 +512,7 @@ TEST(HilReportTest, FrameLogQuotesAReasonWithCommasOrQuotes) {
   FrameRecord r;
   r.frame_index = 7;
   r.lost_reason = "truncated, then \"timeout\"";
-  const std::string line = hc::tools::frame_log_line(r);
+  const std::string line = hc::hil::report::frame_log_line(r);
   EXPECT_EQ(line, "7,0,0,\"truncated, then \"\"timeout\"\"\"" + std::string(23, ','));
   const auto f = csv_fields(line);
   EXPECT_EQ(f.size(), 27u);
@@ -521,7 +521,7 @@ TEST(HilReportTest, FrameLogQuotesAReasonWithCommasOrQuotes) {
 
 TEST(HilReportTest, FrameLogInAMissingFolderIsAClearError) {
   try {
-    hc::tools::FrameLog log("/nonexistent/dir/frames.csv");
+    hc::hil::report::FrameLog log("/nonexistent/dir/frames.csv");
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/frames.csv"), std::string::npos);
@@ -534,11 +534,11 @@ TEST(HilReportTest, HtmlReportReferencesEveryPlotAndEachExists) {
   const fs::path d = fresh_dir("html");
   const auto sets = four_sets();
   {
-    hc::tools::FrameLog log(hc::tools::frame_log_path(d.string(), sets[3]));
+    hc::hil::report::FrameLog log(hc::hil::report::frame_log_path(d.string(), sets[3]));
     for (const auto& r : sets[3].records) log.add(r);
   }
   const std::string problems =
-      hc::tools::write_html_report(d.string(), sets, {{"command", "hypercube hil <&>"}});
+      hc::hil::report::write_html_report(d.string(), sets, {{"command", "hypercube hil <&>"}});
   EXPECT_EQ(problems, "");
   const std::string html = read(d / "report.html");
   EXPECT_EQ(xml_problem(html.substr(html.find("<html"))), "");
@@ -591,7 +591,7 @@ TEST(HilReportTest, HtmlReportIsWrittenAndSaysWhichPlotIsMissingWhenGnuplotFails
   ::setenv("PATH", (bin.string() + ":" + old_path).c_str(), 1);
   SetResult s = passing();
   s.accuracy = {};
-  const std::string problems = hc::tools::write_html_report((d / "out").string(), {s}, {});
+  const std::string problems = hc::hil::report::write_html_report((d / "out").string(), {s}, {});
   ::setenv("PATH", old_path.c_str(), 1);
   EXPECT_NE(problems.find("plot xy_table_lockstep/period.svg missing: gnuplot failed"),
             std::string::npos)
@@ -606,7 +606,7 @@ TEST(HilReportTest, HtmlReportIsWrittenAndSaysWhichPlotIsMissingWhenGnuplotFails
 
 TEST(HilReportTest, ConsoleSummaryHasOneLinePerSetThenWhatFailed) {
   std::ostringstream o;
-  hc::tools::print_summary(o, four_sets());
+  hc::hil::report::print_summary(o, four_sets());
   const std::string s = o.str();
   std::istringstream in(s);
   std::vector<std::string> lines;
@@ -641,19 +641,19 @@ TEST(HilReportTest, HostStarvationIsNamedApartFromTheBoardClockInEveryOutput) {
   s.timing.periods_excluded = 3;
   s.timing.underruns = 3;
   s.timing.underrun_ok = false;
-  const json j = hc::tools::set_result_json(s);
+  const json j = hc::hil::report::set_result_json(s);
   EXPECT_EQ(j["timing"]["failed"], json::array({"host starvation"}));
   EXPECT_EQ(j["timing"]["periods_excluded"], 3);
   const std::string underruns = j["checks"]["timing.underruns"]["message"];
   EXPECT_EQ(underruns.rfind("host starvation: the host did not keep the board's FIFO fed", 0), 0u)
       << underruns;
   std::ostringstream console;
-  hc::tools::print_summary(console, {s});
+  hc::hil::report::print_summary(console, {s});
   EXPECT_NE(console.str().find("lighting_dark realtime: timing.underruns: host starvation"),
             std::string::npos)
       << console.str();
   EXPECT_EQ(console.str().find("board clock"), std::string::npos) << console.str();
-  const std::string x = hc::tools::junit_xml({s});
+  const std::string x = hc::hil::report::junit_xml({s});
   EXPECT_NE(x.find("message=\"host starvation: the host did not keep"), std::string::npos) << x;
 }
 
@@ -665,7 +665,7 @@ TEST(HilReportTest, ASummaryWrittenWhileASetRunsNeverReadsAsAPass) {
   running.records.clear();
   const json run = {{"sets", {"xy_table", "robot"}}, {"started", "2026-01-01T00:00:00Z"}};
   SetResult first = passing();
-  const json j = hc::tools::run_summary_json({first, running}, run);
+  const json j = hc::hil::report::run_summary_json({first, running}, run);
   EXPECT_EQ(j["verdict"], "incomplete");
   EXPECT_TRUE(j["exit_code"].is_null());
   EXPECT_EQ(j["complete"], false);
@@ -676,17 +676,17 @@ TEST(HilReportTest, ASummaryWrittenWhileASetRunsNeverReadsAsAPass) {
   // The run ended (e.g. the link died) with the set still incomplete and a set never run.
   json fin = run;
   fin["finished"] = "2026-01-01T00:01:00Z";
-  const json k = hc::tools::run_summary_json({running}, fin);
+  const json k = hc::hil::report::run_summary_json({running}, fin);
   EXPECT_EQ(k["verdict"], "link");
   EXPECT_EQ(k["exit_code"], 5);
   EXPECT_EQ(k["complete"], false);
   // Every set finished and passed, but the run was interrupted before the next: not a pass.
   fin["interrupted"] = true;
-  const json m = hc::tools::run_summary_json({first, first}, fin);
+  const json m = hc::hil::report::run_summary_json({first, first}, fin);
   EXPECT_EQ(m["verdict"], "link");
   EXPECT_EQ(m["exit_code"], 5);
   std::ostringstream console;
-  hc::tools::print_summary(console, {first, running});
+  hc::hil::report::print_summary(console, {first, running});
   EXPECT_NE(console.str().find("incomplete*"), std::string::npos) << console.str();
 }
 
@@ -695,7 +695,7 @@ TEST(HilReportTest, AFrameDamagedPastTheCrcIsNamedInTheLinkCheck) {
   s.link.frames_damaged_past_crc = 1;
   s.link.ok = false;
   s.verdict = Verdict::Link;
-  const json j = hc::tools::set_result_json(s);
+  const json j = hc::hil::report::set_result_json(s);
   EXPECT_EQ(j["link"]["frames_damaged_past_crc"], 1);
   const std::string m = j["checks"]["link"]["message"];
   EXPECT_EQ(m.rfind("1 FRAMEs damaged past the CRC-16 without fault injection", 0), 0u) << m;

@@ -1,4 +1,4 @@
-#include "tools/plot.hpp"
+#include "plot/plot.hpp"
 
 #include <unistd.h>
 
@@ -8,7 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
-namespace hc::tools {
+namespace hc::plot {
 
 void write_file_atomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
@@ -65,4 +65,4 @@ std::string gnuplot_svg(const std::string& svg, const std::string& script) {
       script);
 }
 
-}  // namespace hc::tools
+}  // namespace hc::plot

@@ -1,10 +1,12 @@
-// Plots through gnuplot (Debian's gnuplot-nox, pngcairo terminal), and atomic file writes.
-#ifndef HC_TOOLS_PLOT_HPP
-#define HC_TOOLS_PLOT_HPP
+// Plots through gnuplot (Debian's gnuplot-nox: pngcairo and SVG terminals), and atomic file
+// writes: the output side shared by the commands (demo, analyze, calibrate, budget, sim, verify)
+// and the HIL report (hil/report). Depends on nothing but the C++ library and a gnuplot on PATH.
+#ifndef HC_PLOT_PLOT_HPP
+#define HC_PLOT_PLOT_HPP
 
 #include <string>
 
-namespace hc::tools {
+namespace hc::plot {
 
 // Writes `text` to `path` through a temporary file in the same folder and a rename, so a crash
 // never leaves a partial file under the final name. Throws std::runtime_error naming the path.
@@ -16,6 +18,6 @@ std::string gnuplot_png(const std::string& png, const std::string& script);
 // The same with gnuplot's SVG terminal.
 std::string gnuplot_svg(const std::string& svg, const std::string& script);
 
-}  // namespace hc::tools
+}  // namespace hc::plot
 
-#endif  // HC_TOOLS_PLOT_HPP
+#endif  // HC_PLOT_PLOT_HPP
