@@ -10,6 +10,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(HC_WERROR "Treat warnings in project code as errors" ON)
 option(HC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HC_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
+option(HC_PCH "Precompiled headers for the command units and the unit tests (compile time)" ON)
 # The chain, the vector-set code and the firmware core alone (hc_digest, hc_verify and the vector
 # suite): the cross build for other architectures (preset aarch64, docs/vectors.md, "Portability"),
 # which needs none of the HIL, firmware, test or plotting dependencies.

@@ -72,11 +72,11 @@ foreach(src IN LISTS HC_UNIT_TESTS)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(${name} PRIVATE -Wno-array-bounds -Wno-stringop-overflow)
   endif()
-  if(NOT HC_UNIT_PCH_OWNER)
+  if(HC_PCH AND NOT HC_UNIT_PCH_OWNER)
     set(HC_UNIT_PCH_OWNER ${name})
     target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <cstdint> <string> <vector>
                               <map> <memory> <functional> <algorithm> <sstream>)
-  else()
+  elseif(HC_PCH)
     target_precompile_headers(${name} REUSE_FROM ${HC_UNIT_PCH_OWNER})
   endif()
   gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
@@ -90,14 +90,14 @@ if(HC_AVR_GXX)
                    -fno-exceptions -I${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_SOURCE_DIR}/avr/shared_core_check.cpp
                    ${PROJECT_SOURCE_DIR}/dsp/sine_table.cpp -o ${CMAKE_CURRENT_BINARY_DIR}/shared_core_check.elf)
-  set_tests_properties(AvrBuild.SharedPrimitivesCompileForAtmega2560 PROPERTIES LABELS unit)
+  set_tests_properties(AvrBuild.SharedPrimitivesCompileForAtmega2560 PROPERTIES LABELS elf)
   # The firmware's numeric core (firmware/core) likewise; avr-size of the ELF is its footprint.
   add_test(NAME AvrBuild.FirmwareCoreCompilesForAtmega2560
            COMMAND ${HC_AVR_GXX} -mmcu=atmega2560 -std=gnu++11 -Os -Wall -Wextra -Wconversion -Werror
                    -fno-exceptions -I${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_SOURCE_DIR}/avr/firmware_core_check.cpp
                    -o ${CMAKE_CURRENT_BINARY_DIR}/firmware_core_check.elf)
-  set_tests_properties(AvrBuild.FirmwareCoreCompilesForAtmega2560 PROPERTIES LABELS unit)
+  set_tests_properties(AvrBuild.FirmwareCoreCompilesForAtmega2560 PROPERTIES LABELS elf)
 else()
   message(WARNING "avr-g++ not found: the AVR build check of the shared primitives is skipped (run tools/setup.sh)")
 endif()

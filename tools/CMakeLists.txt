@@ -26,6 +26,17 @@ if(NOT HC_CHAIN_ONLY)
   if(TARGET hc_hil)
     target_link_libraries(hypercube PRIVATE hc_hil hc_hil_report)
   endif()
+  # The command units at -O1: their cost is CLI11's and json's templates, instantiated again in
+  # every unit; what runs long (the chain, the world, the harness) is in the libraries, built as
+  # the preset says. Without -ffast-math and with -ffp-contract=off the optimisation level does
+  # not change a floating-point result.
+  target_compile_options(hypercube PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
+  # CLI11, nlohmann-json and the standard headers every command includes, parsed once for all of
+  # them (HC_PCH=OFF compiles each unit on its own, e.g. to check that it includes what it uses).
+  if(HC_PCH)
+    target_precompile_headers(hypercube PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <string>
+                              <vector> <map> <memory> <functional> <filesystem> <cstdio>)
+  endif()
 endif()
 # The chain's digests alone (tools/test.sh's determinism check across compilers and -O levels).
 add_executable(hc_digest ${CMAKE_CURRENT_SOURCE_DIR}/digest.cpp

@@ -1,5 +1,5 @@
-# Firmware tests (label unit): the AVR ELF builds with -Werror, fits its flash and RAM budgets,
-# and the frame-processing benchmark runs in simavr. Host tests of the firmware's pure
+# Firmware tests (label elf, as every test that builds or runs an AVR ELF): the AVR ELF builds
+# with -Werror, fits its flash and RAM budgets, and the frame-processing benchmark runs in simavr. Host tests of the firmware's pure
 # application code are tests/firmware/*_test.cpp (globbed by tests/CMakeLists.txt).
 #
 # This file is also a CMake script: `cmake -DHC_SIZE_ELF=F.elf -DHC_FLASH_MAX=N -DHC_RAM_MAX=N
@@ -50,7 +50,7 @@ find_program(HC_TEST_AVR_NM avr-nm)
 
 # The ELF builds (an up-to-date build is a no-op; a stale one is rebuilt, -Werror).
 add_test(NAME Firmware.ElfBuilds COMMAND ${CMAKE_COMMAND} --build ${HC_FIRMWARE_BINARY_DIR})
-set_tests_properties(Firmware.ElfBuilds PROPERTIES LABELS unit TIMEOUT 600
+set_tests_properties(Firmware.ElfBuilds PROPERTIES LABELS elf TIMEOUT 600
                      FIXTURES_SETUP firmware_elf RESOURCE_LOCK firmware_build)
 
 # The firmware's budgets (docs/performance.md): flash <= 32 KiB, static RAM (data + bss) <= 4 KiB of the 8 KiB.
@@ -58,12 +58,12 @@ add_test(NAME Firmware.FitsFlashAndRamBudgets
          COMMAND ${CMAKE_COMMAND} -DHC_SIZE_ELF=${HC_FIRMWARE_ELF} -DHC_FLASH_MAX=32768
                  -DHC_RAM_MAX=4096 -DHC_AVR_SIZE=${HC_TEST_AVR_SIZE}
                  -P ${CMAKE_CURRENT_LIST_FILE})
-set_tests_properties(Firmware.FitsFlashAndRamBudgets PROPERTIES LABELS unit
+set_tests_properties(Firmware.FitsFlashAndRamBudgets PROPERTIES LABELS elf
                      FIXTURES_REQUIRED firmware_elf)
 
 # The hex file for avrdude exists beside the ELF.
 add_test(NAME Firmware.HexWritten COMMAND ${CMAKE_COMMAND} -E cat ${HC_FIRMWARE_HEX})
-set_tests_properties(Firmware.HexWritten PROPERTIES LABELS unit FIXTURES_REQUIRED firmware_elf
+set_tests_properties(Firmware.HexWritten PROPERTIES LABELS elf FIXTURES_REQUIRED firmware_elf
                      PASS_REGULAR_EXPRESSION "^:[0-9A-F]+")
 
 # The frame-processing benchmark runs to completion in simavr and reports its cycle counts (the
@@ -72,7 +72,7 @@ find_program(HC_TEST_SIMAVR simavr)
 if(HC_TEST_SIMAVR)
   add_test(NAME Firmware.FrameCyclesBenchRunsInSimavr
            COMMAND timeout 60 ${HC_TEST_SIMAVR} -m atmega2560 -f 16000000 ${HC_FIRMWARE_BENCH_ELF})
-  set_tests_properties(Firmware.FrameCyclesBenchRunsInSimavr PROPERTIES LABELS unit
+  set_tests_properties(Firmware.FrameCyclesBenchRunsInSimavr PROPERTIES LABELS elf
                        FIXTURES_REQUIRED firmware_elf TIMEOUT 90
                        PASS_REGULAR_EXPRESSION "frame_cycles max=[0-9]+ budget=16000 [a-zA-Z]+.*encode_frame cycles=[0-9]+")
 endif()
@@ -90,6 +90,6 @@ if(HC_FW_SIMAVR_FOUND)
   target_link_libraries(fw_elf_check PRIVATE PkgConfig::HC_FW_SIMAVR elf hc_warnings)
   add_test(NAME Firmware.ElfRunsAllModesInSimavr
            COMMAND fw_elf_check ${HC_FIRMWARE_ELF} ${HC_TEST_AVR_NM})
-  set_tests_properties(Firmware.ElfRunsAllModesInSimavr PROPERTIES LABELS unit TIMEOUT 120
+  set_tests_properties(Firmware.ElfRunsAllModesInSimavr PROPERTIES LABELS elf TIMEOUT 120
                        FIXTURES_REQUIRED firmware_elf)
 endif()

@@ -1,4 +1,4 @@
-# AVR fast paths of dsp/fixed.hpp (group fwperf): tests/avr/fixed_avr_check.cpp, built with
+# AVR fast paths of dsp/fixed.hpp (fwperf, label elf): tests/avr/fixed_avr_check.cpp, built with
 # avr-g++ 5.4 exactly like the firmware's shared code and run in simavr, compares each AVR-only
 # routine (the MUL-based 32 x 32 -> 64 multiply, mul64x32_shr_round on it, fw::ratio_q29's 32-bit
 # long division) with the generic C expression on edge and
@@ -12,13 +12,13 @@ add_test(NAME AvrBuild.FixedAvrCheckCompilesForAtmega2560
          COMMAND ${HC_AVR_GXX} -mmcu=atmega2560 -std=gnu++11 -Os -Wall -Wextra -Wpedantic
                  -Wconversion -Wshadow -Werror -fno-exceptions -I${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_SOURCE_DIR}/avr/fixed_avr_check.cpp -o ${HC_FIXED_AVR_CHECK_ELF})
-set_tests_properties(AvrBuild.FixedAvrCheckCompilesForAtmega2560 PROPERTIES LABELS unit
+set_tests_properties(AvrBuild.FixedAvrCheckCompilesForAtmega2560 PROPERTIES LABELS elf
                      TIMEOUT 120 FIXTURES_SETUP fixed_avr_check_elf)
 if(HC_SIMAVR_FWPERF)
   add_test(NAME AvrRun.FixedAvrPathsMatchGenericInSimavr
            COMMAND timeout 120 ${HC_SIMAVR_FWPERF} -m atmega2560 -f 16000000
                    ${HC_FIXED_AVR_CHECK_ELF})
-  set_tests_properties(AvrRun.FixedAvrPathsMatchGenericInSimavr PROPERTIES LABELS unit
+  set_tests_properties(AvrRun.FixedAvrPathsMatchGenericInSimavr PROPERTIES LABELS elf
                        TIMEOUT 150 FIXTURES_REQUIRED fixed_avr_check_elf
                        PASS_REGULAR_EXPRESSION "fixed_avr_check total_mismatches=0"
                        FAIL_REGULAR_EXPRESSION "first mismatch|mismatches=[1-9]")
@@ -32,7 +32,7 @@ endif()
 if(HC_SIMAVR_FWPERF AND DEFINED HC_FIRMWARE_BENCH_ELF)
   add_test(NAME Firmware.WorstFrameWithin11500Cycles
            COMMAND timeout 60 ${HC_SIMAVR_FWPERF} -m atmega2560 -f 16000000 ${HC_FIRMWARE_BENCH_ELF})
-  set_tests_properties(Firmware.WorstFrameWithin11500Cycles PROPERTIES LABELS unit TIMEOUT 90
+  set_tests_properties(Firmware.WorstFrameWithin11500Cycles PROPERTIES LABELS elf TIMEOUT 90
                        FIXTURES_REQUIRED firmware_elf
                        PASS_REGULAR_EXPRESSION "frame_cycles max=[0-9]+ budget=16000 within gate=11500 within"
                        FAIL_REGULAR_EXPRESSION "OVER")

@@ -16,7 +16,7 @@ if(HC_AVR_SIZE_PROTO)
   string(APPEND HC_PROTOCOL_CHECK_CMD " && '${HC_AVR_SIZE_PROTO}' '${HC_PROTOCOL_CHECK_ELF}'")
 endif()
 add_test(NAME AvrBuild.ProtocolCompilesForAtmega2560 COMMAND sh -c "${HC_PROTOCOL_CHECK_CMD}")
-set_tests_properties(AvrBuild.ProtocolCompilesForAtmega2560 PROPERTIES LABELS unit TIMEOUT 120)
+set_tests_properties(AvrBuild.ProtocolCompilesForAtmega2560 PROPERTIES LABELS elf TIMEOUT 120)
 set_tests_properties(AvrBuild.ProtocolCompilesForAtmega2560 PROPERTIES FIXTURES_SETUP protocol_check_elf)
 
 # The same ELF run in simavr measures the codec's AVR cycle costs (docs/protocol.md §10):
@@ -25,7 +25,7 @@ find_program(HC_SIMAVR_PROTO simavr)
 if(HC_SIMAVR_PROTO)
   add_test(NAME AvrRun.ProtocolCyclesInSimavr
            COMMAND timeout 60 ${HC_SIMAVR_PROTO} -m atmega2560 -f 16000000 ${HC_PROTOCOL_CHECK_ELF})
-  set_tests_properties(AvrRun.ProtocolCyclesInSimavr PROPERTIES LABELS unit TIMEOUT 90
+  set_tests_properties(AvrRun.ProtocolCyclesInSimavr PROPERTIES LABELS elf TIMEOUT 90
                        FIXTURES_REQUIRED protocol_check_elf
                        PASS_REGULAR_EXPRESSION "protocol_cycles push_total=[0-9]+ push_max=[0-9]+ parse_unpack60=[0-9]+ encode_frame=[0-9]+"
                        FAIL_REGULAR_EXPRESSION "did not decode")
