@@ -25,7 +25,7 @@
 #include "firmware/core/frame_pipeline.hpp"
 
 namespace hc::vec {
-class Table;
+struct Table;
 }
 
 namespace hc::sim {
