@@ -18,6 +18,7 @@
 #include <string>
 
 #include "hil/analog.hpp"
+#include "hil/board_config.hpp"
 #include "hil/board_link.hpp"
 #include "hil/harness.hpp"
 #include "hil/recording.hpp"
@@ -37,7 +38,8 @@ extern "C" void on_record_signal(int) {
 
 struct RecordOpts {
   std::string port, vboard_elf, eeprom, out, drive;
-  double seconds = 0;  // 0: until Ctrl-C
+  std::string calibration = "set";  // --drive: the set's calibration, or the board's stored one
+  double seconds = 0;               // 0: until Ctrl-C
   double silence_s = 1.0;
   bool quiet = false;
 };
@@ -128,6 +130,12 @@ int record_driven(const RecordOpts& o, hil::BoardLink& board, hil::Session& sess
                 1e3 * t->y.sigma, 1e3 * t->mean_error, 1e3 * t->p95_error);
   // The board converts whole millivolts with simavr's transfer, not the set's ADC model, so its
   // codes (and frames) are not the golden ones: the statistics agree within 5 % each.
+  if (o.calibration == "board") {
+    // The board's own calibration is not the one the set's frames were made with: its accuracy
+    // is the figure to read, not a match to check.
+    std::printf("  accuracy of the board's calibration above; the set frames' is the set's\n");
+    return r.frames_exact == r.frames_compared && r.frames_compared == n ? 0 : 1;
+  }
   auto close = [](double a, double e) { return std::abs(a - e) <= 0.05 * std::abs(e) + 1e-6; };
   const bool acc = b.n == g.n && close(b.x.sigma, g.x.sigma) && close(b.y.sigma, g.y.sigma) &&
                    close(b.mean_error, g.mean_error) && close(b.p95_error, g.p95_error);
@@ -173,12 +181,31 @@ int run_record(const RecordOpts& o) {
     return 5;
   }
 
+  std::string configuration = drive ? "the set's (" + o.drive + ")" : bi.eeprom_status;
+  if (drive && o.calibration == "board") {
+    // The set drives the pins; the calibration and Z are the ones the board holds (its EEPROM,
+    // e.g. after `board push`), so the recording shows what that calibration measures and the
+    // host core checks the frames with it.
+    try {
+      const proto::DeviceConfig held = session.get_config().config;
+      const sim::CalibrationFile cal = hil::calibration_of(held, nlohmann::json::object());
+      drive->config = hil::with_calibration(drive->config, cal);
+      drive->setup.config = drive->config.pipeline;
+      char crc[16];
+      std::snprintf(crc, sizeof crc, "0x%04X", hil::config_crc(held));
+      configuration = "the set's (" + o.drive + ") with the board's calibration and Z (CRC " + crc +
+                      ", " + bi.eeprom_status + ")";
+    } catch (const hil::SessionError& e) {
+      std::fprintf(stderr, "record: reading the board's calibration: %s\n", e.what());
+      return 5;
+    }
+  }
   std::vector<std::pair<std::string, std::string>> meta = {
       {"recording", "hypercube record, docs/recording.md"},
       {"board", board.name},
       {"firmware", bi.firmware_version + " build " + bi.build_id},
       {"protocol", std::to_string(bi.hello.protocol_version)},
-      {"configuration", drive ? "the set's (" + o.drive + ")" : bi.eeprom_status}};
+      {"configuration", configuration}};
   if (drive)
     meta.emplace_back("drive", o.drive +
                                    ": its lock-in voltages and lock lines on the ADC pins, "
@@ -276,12 +303,21 @@ const CommandRegistrar kRecord(65, [](CLI::App& app) {
                   "pins; the recording is then checked against the host core and the set's "
                   "accuracy (--seconds: that much of the set)")
       ->check(CLI::ExistingDirectory);
+  sub->add_option("--calibration", o->calibration,
+                  "--drive: run the set's calibration (set, the default) or the one stored on "
+                  "the board (board: what `board push` wrote), checked against the host core "
+                  "with it")
+      ->check(CLI::IsMember({"set", "board"}));
   sub->add_option("-o,--out", o->out, "the recording to create (never overwritten)")->required();
   sub->add_option("--seconds", o->seconds, "stop after this long (default: at Ctrl-C)");
   sub->add_option("--silence", o->silence_s,
                   "end the recording when no FRAME comes for this long, s (default 1)");
   sub->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
-  sub->callback([sub] { require_one_board(sub); });
+  sub->callback([sub, o] {
+    require_one_board(sub);
+    if (o->calibration != "set" && o->drive.empty())
+      throw CLI::ValidationError("--calibration", "chooses the calibration of a --drive run");
+  });
   return std::pair<CLI::App*, Runner>(sub, [o] { return run_record(*o); });
 });
 

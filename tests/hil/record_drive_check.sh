@@ -48,6 +48,21 @@ off=$(sed -n 's/.*mocap time = \([0-9.]*\) s.*/\1/p' "$out/calibrate.txt")
 awk -v o="$off" 'BEGIN { d = o - 3.227301; if (d < 0) d = -d; exit !(o != "" && d < 0.010) }' ||
   { echo "FAIL: offset '$off' s is not within 10 ms of 3.227301 s"; cat "$out/calibrate.txt"; exit 1; }
 grep -q "in use held-out" "$out/calibrate.txt" || { echo "FAIL: no in-use row"; exit 1; }
+# The fit pushed into the board's EEPROM, then a second driven run on the calibration the board
+# holds: every frame equals the host core computed with that calibration (not the set's), and the
+# recording names the stored configuration's CRC that push read back.
+"$hc" board push "$out/cal.json" --vboard "$fw" --eeprom "$out/ee.bin" >"$out/push.txt" 2>&1 ||
+  { echo "FAIL: board push exit $?"; cat "$out/push.txt"; exit 1; }
+crc=$(sed -n 's/.*CRC \(0x[0-9A-F]*\).*/\1/p' "$out/push.txt")
+"$hc" record --vboard "$fw" --eeprom "$out/ee.bin" --drive "$set" --calibration board \
+  --seconds 1 -o "$out/run2.csv" -q >"$out/record2.txt" 2>&1 ||
+  { echo "FAIL: record --calibration board exit $?"; cat "$out/record2.txt"; exit 1; }
+grep -q "100 of 100 recorded frames equal the host core" "$out/record2.txt" &&
+  grep -q "with the board's calibration and Z (CRC $crc" "$out/run2.csv" ||
+  { echo "FAIL: record --calibration board (CRC '$crc')"; cat "$out/record2.txt"; head -8 "$out/run2.csv"; exit 1; }
+err=$("$hc" record --vboard "$fw" --calibration board -o "$out/x.csv" 2>&1); rc=$?
+[ "$rc" -eq 2 ] && case $err in *"--calibration"*) ;; *) false ;; esac ||
+  { echo "FAIL: --calibration without --drive: exit $rc: $err"; exit 1; }
 "$hc" analyze "$run" --mocap "$out/mocap.csv" --led 0,0,1.5 >"$out/analyze.txt" 2>&1 ||
   { echo "FAIL: analyze exit $?"; cat "$out/analyze.txt"; exit 1; }
 grep -q '^carrier0 ' "$out/analyze.txt" || { echo "FAIL: analyze"; cat "$out/analyze.txt"; exit 1; }
