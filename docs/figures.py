@@ -471,7 +471,64 @@ def robot_readme():
         f"alike (bit-exact): `docs/robot.md`.", 100)
 
 
+# The lab loop on the virtual board (README): the commands are this list's, shown as they run;
+# the table quotes what they printed, rounded to what the board's clock leaves stable (the
+# board's microsecond timestamps jitter with the host's timing, which moves the fit's last
+# bits and the configuration's CRC from run to run, never these figures).
+LAB_LOOP = [
+    "F=build/default/firmware/hypercube_fw.elf; S=vectors/sets/xy_table; mkdir -p out/lab",
+    "$H record --vboard $F --eeprom out/lab/ee.bin --drive $S --calibration board -o out/lab/run1.csv -q",
+    "$H mocap-sim $S -o out/lab/take.csv --offset 3.2 --drift-ppm 150",
+    "$H calibrate out/lab/run1.csv --mocap out/lab/take.csv --led 0,0,1.5 -o out/lab/cal.json",
+    "$H board push out/lab/cal.json --vboard $F --eeprom out/lab/ee.bin",
+    "$H record --vboard $F --eeprom out/lab/ee.bin --drive $S --calibration board -o out/lab/run2.csv -q",
+    "$H analyze out/lab/run2.csv --mocap out/lab/take.csv --led 0,0,1.5",
+]
+
+
+def lab_loop():
+    def find(pattern, text, what):  # every group of the match
+        m = re.search(pattern, text)
+        if not m:
+            raise Failure(f"no {what} in the lab loop's output (pattern {pattern!r})")
+        return m.groups()
+
+    ran = transcript("lab-loop", ["```"] + ["$ " + c for c in LAB_LOOP] + ["```"])
+    outs, cur = [], None
+    for line in ran[1:-1]:
+        if line.startswith("$ "):
+            cur = []
+            outs.append(cur)
+        else:
+            cur.append(line)
+    rec1, _, cal, push, rec2, ana = ("\n".join(o) for o in outs[1:])
+
+    def recorded(text, what):
+        exact = find(r"(\d+ of \d+) recorded frames equal the host core", text, what)
+        f = find(r"\n  recording +\d+ +([\d.]+) +([\d.]+) +([\d.]+) +([\d.]+)", text, what)
+        return (f"mean error {float(f[2]):.1f} mm, p95 {float(f[3]):.1f} mm; {exact[0]} frames equal "
+                f"the host core")
+
+    off = find(r"mocap time = ([\d.]+) s \(\+- ([\d.]+) ms\)", cal, "calibrate")
+    fit = find(r"fit held-out +\d+ +([\d.]+)", cal, "calibrate")
+    use = find(r"in use held-out +\d+ +([\d.]+)", cal, "calibrate")
+    verdict = "better" if "is better" in cal else "WORSE"
+    fields = find(r"(all \d+ fields equal)", push, "board push")[0]
+    a = find(r"\ncarrier0 +(\d+) +\d+ +([\d.]+) +([\d.]+) +([\d.]+)", ana, "analyze")
+    return (["```sh"] + LAB_LOOP + ["```", "", "| step | what it printed |", "|---|---|",
+            f"| record on the blank EEPROM (the firmware's defaults) | {recorded(rec1, 'record 1')} |",
+            f"| calibrate against the take | clocks aligned at {float(off[0]):.3f} s "
+            f"(± {float(off[1]):.0f} ms, known 3.2 s + the chain's lag); held-out mean error "
+            f"{float(fit[0]):.1f} mm, {verdict} than the calibration in use "
+            f"({float(use[0]):.1f} mm) |",
+            f"| board push | stored, the board reset, {fields} on read-back |",
+            f"| record on the pushed calibration | {recorded(rec2, 'record 2')} |",
+            f"| analyze against the take | {a[0]} frames: mean error {float(a[1]):.1f} mm, "
+            f"σX / σY {float(a[2]):.1f} / {float(a[3]):.1f} mm |"])
+
+
 RECIPES = {
+    "lab-loop": lab_loop,
     "robot-sigma": robot_sigma,
     "robot-readme": robot_readme,
     "firmware-budgets": firmware_budgets,
