@@ -42,7 +42,7 @@ void MonitorState::on_frame(const proto::FrameMsg& f, double host_t_s, const Lin
   window_.push_back({board_us_, host_t_s});
   while (window_.size() > 2 && board_us_ - window_.front().board_us > 1000000) window_.pop_front();
   std::array<int32_t, 2 * fw::kCarriers> p{};
-  for (int k = 0; k < fw::kCarriers; ++k) {
+  for (size_t k = 0; k < fw::kCarriers; ++k) {
     p[2 * k] = f.carrier[k].x_um;
     p[2 * k + 1] = f.carrier[k].y_um;
   }
@@ -145,13 +145,13 @@ std::string MonitorState::status_line() const {
   for (int k = 0; k < fw::kCarriers && n < static_cast<int>(sizeof buf); ++k) {
     const proto::CarrierResult& c = last_.carrier[k];
     const std::string f = flag_names(c.flags);
-    n += std::snprintf(buf + n, sizeof buf - n, "  c%d %+.4f %+.4f m %s", k, c.x_um / 1e6,
-                       c.y_um / 1e6, f.empty() ? "ok" : f.c_str());
+    n += std::snprintf(buf + n, sizeof buf - static_cast<size_t>(n), "  c%d %+.4f %+.4f m %s", k,
+                       c.x_um / 1e6, c.y_um / 1e6, f.empty() ? "ok" : f.c_str());
   }
   if (n < static_cast<int>(sizeof buf))
-    n += std::snprintf(buf + n, sizeof buf - n, "  link crc %u drop %u lost %u%s",
-                       static_cast<unsigned>(last_.rx_crc), link_.rx_dropped(),
-                       link_.board_seq_missing, recording_ ? "  REC" : "");
+    n += std::snprintf(buf + n, sizeof buf - static_cast<size_t>(n),
+                       "  link crc %u drop %u lost %u%s", static_cast<unsigned>(last_.rx_crc),
+                       link_.rx_dropped(), link_.board_seq_missing, recording_ ? "  REC" : "");
   return buf;
 }
 
