@@ -11,19 +11,15 @@
 #include <cstdio>
 #include <cstring>
 
+#include "hil/frame_csv.hpp"
 #include "sim/text_fields.hpp"
 
 namespace hc::hil {
 
 const std::vector<std::string>& recording_columns() {
   static const std::vector<std::string> cols = [] {
-    std::vector<std::string> c = {"t_s",           "host_t_s",       "frame_index", "timestamp_us",
-                                  "cycles",        "fifo_level",     "mode",        "frame_flags",
-                                  "heading_turns", "rx_crc",         "rx_framing",  "rx_rejected",
-                                  "block_gaps",    "fifo_underruns", "tx_drops"};
-    for (int k = 0; k < fw::kCarriers; ++k)
-      for (const char* f : {"flags", "s_phi_q29", "s_psi_q29", "x_um", "y_um"})
-        c.push_back("c" + std::to_string(k) + "_" + f);
+    std::vector<std::string> c = {"t_s", "host_t_s"};
+    for (std::string& f : frame_csv_columns(true)) c.push_back(std::move(f));
     for (const char* f : {"host_rx_ok", "host_rx_dropped", "host_seq_missing", "host_bytes"})
       c.push_back(f);
     return c;
@@ -48,20 +44,10 @@ const char* recording_end_word(RecordingEnd e) {
 std::string recording_line(const proto::FrameMsg& f, double host_t_s, uint64_t board_us,
                            const LinkCounters& link) {
   char buf[640];
-  int n = std::snprintf(buf, sizeof buf,
-                        "%" PRIu64 ".%06" PRIu64 ",%.6f,%" PRIu32 ",%" PRIu32 ",%" PRIu32
-                        ",%u,%u,%u,%" PRIu32 ",%u,%u,%u,%u,%u,%u",
-                        board_us / 1000000, board_us % 1000000, host_t_s, f.frame_index,
-                        f.timestamp_us, f.cycles, unsigned{f.fifo_level}, unsigned{f.mode},
-                        unsigned{f.frame_flags}, f.heading_turns, unsigned{f.rx_crc},
-                        unsigned{f.rx_framing}, unsigned{f.rx_rejected}, unsigned{f.block_gaps},
-                        unsigned{f.fifo_underruns}, unsigned{f.tx_drops});
+  int n = std::snprintf(buf, sizeof buf, "%" PRIu64 ".%06" PRIu64 ",%.6f", board_us / 1000000,
+                        board_us % 1000000, host_t_s);
   std::string line(buf, static_cast<size_t>(n));
-  for (const auto& c : f.carrier) {
-    n = std::snprintf(buf, sizeof buf, ",%u,%" PRId32 ",%" PRId32 ",%" PRId32 ",%" PRId32,
-                      unsigned{c.flags}, c.s_phi_q29, c.s_psi_q29, c.x_um, c.y_um);
-    line.append(buf, static_cast<size_t>(n));
-  }
+  append_frame_csv(line, f, true);
   n = std::snprintf(buf, sizeof buf, ",%" PRIu32 ",%" PRIu32 ",%" PRIu32 ",%" PRIu64, link.rx.ok,
                     link.rx_dropped(), link.board_seq_missing, link.bytes_received);
   line.append(buf, static_cast<size_t>(n));

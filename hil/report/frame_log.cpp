@@ -1,11 +1,13 @@
 #include "hil/report/frame_log.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
 
+#include "hil/frame_csv.hpp"
 #include "hil/report/text.hpp"
 
 namespace fs = std::filesystem;
@@ -28,15 +30,9 @@ std::string csv_field(const std::string& s) {
 }  // namespace
 
 std::vector<std::string> frame_log_columns() {
-  std::vector<std::string> c = {"frame_index",    "received",     "exact",         "lost_reason",
-                                "host_arrival_s", "timestamp_us", "cycles",        "fifo_level",
-                                "mode",           "frame_flags",  "heading_turns", "rx_crc",
-                                "rx_framing",     "rx_rejected",  "block_gaps",    "fifo_underruns",
-                                "tx_drops"};
-  for (int k = 0; k < fw::kCarriers; ++k) {
-    const std::string p = "c" + std::to_string(k) + "_";
-    for (const char* f : {"flags", "s_phi_q29", "s_psi_q29", "x_um", "y_um"}) c.push_back(p + f);
-  }
+  std::vector<std::string> c = {"frame_index", "received", "exact", "lost_reason",
+                                "host_arrival_s"};
+  for (std::string& f : frame_csv_columns(false)) c.push_back(std::move(f));
   return c;
 }
 
@@ -44,23 +40,12 @@ std::string frame_log_line(const FrameRecord& rec) {
   std::string s = std::to_string(rec.frame_index) + "," + (rec.received ? "1" : "0") + "," +
                   (rec.received && rec.exact ? "1" : "0") + "," + csv_field(rec.lost_reason) + ",";
   if (!rec.received) {
-    // host_arrival_s and every board field empty: 16 board columns + 5 per carrier.
-    s += std::string(12 + 5 * fw::kCarriers, ',');
+    // host_arrival_s and every board field empty.
+    s += std::string(frame_csv_columns(false).size(), ',');
     return s;
   }
-  const auto& b = rec.board;
   s += fmt("%.6f", rec.host_arrival_s);
-  for (const uint64_t v :
-       {uint64_t{b.timestamp_us}, uint64_t{b.cycles}, uint64_t{b.fifo_level}, uint64_t{b.mode},
-        uint64_t{b.frame_flags}, uint64_t{b.heading_turns}, uint64_t{b.rx_crc},
-        uint64_t{b.rx_framing}, uint64_t{b.rx_rejected}, uint64_t{b.block_gaps},
-        uint64_t{b.fifo_underruns}, uint64_t{b.tx_drops}})
-    s += "," + std::to_string(v);
-  for (int k = 0; k < fw::kCarriers; ++k) {
-    const auto& c = b.carrier[k];
-    s += "," + std::to_string(c.flags) + "," + std::to_string(c.s_phi_q29) + "," +
-         std::to_string(c.s_psi_q29) + "," + std::to_string(c.x_um) + "," + std::to_string(c.y_um);
-  }
+  append_frame_csv(s, rec.board, false);
   return s;
 }
 
@@ -96,6 +81,9 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 
 std::vector<FrameRecord> parse_frame_log(const std::string& text, const std::string& origin) {
   const std::vector<std::string> cols = frame_log_columns();
+  auto col = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(cols.begin(), cols.end(), name) - cols.begin());
+  };
   std::vector<FrameRecord> out;
   std::istringstream in(text);
   std::string line;
@@ -134,16 +122,16 @@ std::vector<FrameRecord> parse_frame_log(const std::string& text, const std::str
     r.lost_reason = f[3];
     if (r.received) {
       r.exact = num(2, 0, 1) == 1;
-      r.board.timestamp_us = static_cast<uint32_t>(num(5, 0, UINT32_MAX));
-      r.board.heading_turns = static_cast<uint32_t>(num(10, 0, UINT32_MAX));
+      r.board.timestamp_us = static_cast<uint32_t>(num(col("timestamp_us"), 0, UINT32_MAX));
+      r.board.heading_turns = static_cast<uint32_t>(num(col("heading_turns"), 0, UINT32_MAX));
       for (int k = 0; k < fw::kCarriers; ++k) {
-        const size_t c0 = 17 + 5 * static_cast<size_t>(k);
+        const std::string p = "c" + std::to_string(k) + "_";
         auto& c = r.board.carrier[k];
-        c.flags = static_cast<uint8_t>(num(c0, 0, 255));
-        c.s_phi_q29 = static_cast<int32_t>(num(c0 + 1, INT32_MIN, INT32_MAX));
-        c.s_psi_q29 = static_cast<int32_t>(num(c0 + 2, INT32_MIN, INT32_MAX));
-        c.x_um = static_cast<int32_t>(num(c0 + 3, INT32_MIN, INT32_MAX));
-        c.y_um = static_cast<int32_t>(num(c0 + 4, INT32_MIN, INT32_MAX));
+        c.flags = static_cast<uint8_t>(num(col(p + "flags"), 0, 255));
+        c.s_phi_q29 = static_cast<int32_t>(num(col(p + "s_phi_q29"), INT32_MIN, INT32_MAX));
+        c.s_psi_q29 = static_cast<int32_t>(num(col(p + "s_psi_q29"), INT32_MIN, INT32_MAX));
+        c.x_um = static_cast<int32_t>(num(col(p + "x_um"), INT32_MIN, INT32_MAX));
+        c.y_um = static_cast<int32_t>(num(col(p + "y_um"), INT32_MIN, INT32_MAX));
       }
     }
     out.push_back(r);
