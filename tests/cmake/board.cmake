@@ -72,10 +72,13 @@ if(TARGET hc_hil AND HC_FIRMWARE_ELF)
                        PROPERTIES LABELS cli TIMEOUT 60)
 endif()
 
-# The terminal status mode: one line a second off a terminal, the board clock's 100.0 Hz.
+# The terminal status mode: one line a second off a terminal, the board clock's 100.0 Hz and its
+# period within 0.1 % of 10 ms (the harness's timing criterion: the board's timestamps jitter by
+# a few microseconds with the host's timing, so the last digit of a short window's mean moves).
 if(TARGET hc_hil AND HC_FIRMWARE_ELF)
   add_test(NAME hil.monitor.terminal_status_line_reads_100hz
            COMMAND hypercube monitor --vboard ${HC_FIRMWARE_ELF} --no-web --seconds 1.5)
   set_tests_properties(hil.monitor.terminal_status_line_reads_100hz PROPERTIES LABELS hil
-                       TIMEOUT 60 PASS_REGULAR_EXPRESSION "frame [0-9]+  100\\.0 Hz  period 10\\.000 ms")
+                       TIMEOUT 60 PASS_REGULAR_EXPRESSION
+                       "frame [0-9]+  100\\.0 Hz  period (9\\.99[0-9]|10\\.00[0-9]) ms")
 endif()
